@@ -1,0 +1,37 @@
+# One static library per module, so that each module's tests link only what they test.
+function(apm_module name)
+  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.cpp)
+  add_library(apm_${name} STATIC ${srcs})
+  target_include_directories(apm_${name} PUBLIC ${PROJECT_SOURCE_DIR}
+                             ${PROJECT_SOURCE_DIR}/kernels_cl/include)
+  target_compile_options(apm_${name} PRIVATE -Wall -Wextra)
+endfunction()
+
+apm_module(scene)
+target_link_libraries(apm_scene PUBLIC nlohmann_json::nlohmann_json PRIVATE yaml-cpp
+                      tinyobjloader::tinyobjloader fmt::fmt)
+
+apm_module(accel)
+target_link_libraries(apm_accel PUBLIC apm_scene embree PRIVATE fmt::fmt)
+
+apm_module(cl)
+target_compile_definitions(apm_cl PUBLIC CL_HPP_TARGET_OPENCL_VERSION=120
+                           CL_HPP_MINIMUM_OPENCL_VERSION=120 CL_HPP_ENABLE_EXCEPTIONS)
+target_link_libraries(apm_cl PUBLIC OpenCL::OpenCL apm_kernels PRIVATE fmt::fmt)
+
+apm_module(photon)
+target_include_directories(apm_photon PUBLIC ${NANOFLANN_INCLUDE_DIR})
+target_link_libraries(apm_photon PUBLIC apm_scene apm_cl Threads::Threads PRIVATE fmt::fmt)
+
+apm_module(output)
+target_link_libraries(apm_output PUBLIC apm_scene PRIVATE OpenImageIO::OpenImageIO
+                      fmt::fmt)
+
+apm_module(render)
+target_link_libraries(apm_render PUBLIC apm_scene apm_accel apm_cl apm_photon apm_output
+                      PRIVATE fmt::fmt)
+
+add_executable(apm-engine cli/main.cpp)
+target_link_libraries(apm-engine PRIVATE apm_render CLI11::CLI11 fmt::fmt)
+target_compile_options(apm-engine PRIVATE -Wall -Wextra)
+install(TARGETS apm-engine)

@@ -1,0 +1,20 @@
+// The rendered image and its AOV layers (DESIGN.md "Image layers"), in linear RGB.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace apm {
+
+struct Frame {
+    int width = 0, height = 0;
+    // RGB interleaved, width * height * 3, row-major from the top-left pixel.
+    std::vector<float> beauty, direct, caustic, indirect;
+    // One value per pixel.
+    std::vector<float> refine_aa, refine_shade, refine_shadow, refine_highlight;
+    std::vector<float> photon_density;
+
+    void resize(int w, int h);  // allocates every layer, zero-filled
+};
+
+}  // namespace apm

@@ -1,0 +1,52 @@
+// A photon map: the stored photons of one kind in a nanoflann kd-tree, and Jensen's
+// radiance estimate over the k nearest of them within a maximum radius.
+#pragma once
+
+#include <cstddef>
+#include <memory>
+#include <vector>
+
+#include "apm/abi.h"
+#include "engine/scene/scene.h"
+
+namespace apm {
+
+struct EstimateSettings {
+    int k = 100;
+    float max_radius = 0.1f;
+    PhotonFilter filter = PhotonFilter::Cone;
+    float cone_k = 1.1f;
+};
+
+class PhotonMap {
+public:
+    PhotonMap();  // empty: every estimate is zero
+    explicit PhotonMap(std::vector<abi::Photon> photons);
+    ~PhotonMap();
+    PhotonMap(PhotonMap&&) noexcept;
+    PhotonMap& operator=(PhotonMap&&) noexcept;
+
+    // Irradiance (W/m^2, RGB) at x on a surface with unit normal n: the flux of the
+    // k nearest photons within settings.max_radius whose stored normal agrees with n
+    // (dot > 0.5, so that photons on another surface are not counted), divided by the
+    // filter-normalised disc area pi r^2, r = distance to the farthest one used (the
+    // max radius when fewer than k are found). Multiply by albedo / pi for radiance.
+    // Thread-safe.
+    Vec3 irradiance(Vec3 x, Vec3 n, const EstimateSettings& settings) const;
+
+    size_t size() const;
+    const std::vector<abi::Photon>& photons() const;
+    // Bytes held: photon records plus the kd-tree's index and nodes.
+    size_t memory_bytes() const;
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
+
+// Octahedral encoding of a unit vector into 2 x 16 bits (Photon::normal_oct); the
+// kernels use the same mapping (kernels_cl/include/apm/photon_common.h).
+uint32_t encode_oct(Vec3 n);
+Vec3 decode_oct(uint32_t code);
+
+}  // namespace apm

@@ -1,0 +1,144 @@
+// The validated, host-side description of a scene file (docs/SCENE_FORMAT.md).
+// engine/render/compile.cpp turns it into the flat kernel arrays of kernels_cl/include/apm/abi.h.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "engine/scene/vec3.h"
+
+namespace apm {
+
+// Any problem with the user's input. what() is the whole message after "error: ",
+// e.g. "scenes/x.yaml:12:5: unknown key 'radus' in sphere".
+class SceneError : public std::runtime_error {
+public:
+    using std::runtime_error::runtime_error;
+};
+
+enum class MaterialType { Diffuse, Mirror, Dielectric, Phong };
+
+struct Material {
+    std::string name;
+    MaterialType type = MaterialType::Diffuse;
+    Vec3 albedo{0.8f};       // diffuse
+    Vec3 reflectance{1.0f};  // mirror
+    float ior = 1.5f;        // dielectric
+    Vec3 tint{1.0f};         // dielectric transmission tint
+    Vec3 kd{0.5f};           // phong diffuse
+    Vec3 ks{0.3f};           // phong specular
+    float exponent = 50.0f;  // phong
+    bool is_specular() const {
+        return type == MaterialType::Mirror || type == MaterialType::Dielectric;
+    }
+};
+
+// Every shape entry of the file is one object: its primitives share the object id
+// (its index in Scene::objects), which is what path classifications compare.
+struct Object {
+    std::string kind;  // "sphere", "quad", "box", "mesh"
+    std::string name;  // optional user name, else "<kind>#<index>"
+    int material = 0;  // index into Scene::materials
+};
+
+struct Sphere {
+    Vec3 center;
+    float radius = 1;
+    int object = 0;
+};
+
+struct Quad {  // parallelogram corner + u*edge1 + v*edge2; normal along cross(edge1, edge2)
+    Vec3 corner, edge1, edge2;
+    int object = 0;
+};
+
+struct Triangle {
+    Vec3 v0, v1, v2;
+    int object = 0;
+};
+
+struct AreaLight {  // rectangle corner + u*edge1 + v*edge2, emitting along cross(edge1, edge2)
+    Vec3 corner, edge1, edge2;
+    Vec3 radiance{1.0f};
+};
+
+struct PointLight {
+    Vec3 position;
+    Vec3 intensity{1.0f};
+};
+
+struct Camera {
+    Vec3 position{0, 0, 5};
+    Vec3 look_at{0, 0, 0};
+    Vec3 up{0, 1, 0};
+    float fov_deg = 40;  // vertical field of view
+};
+
+enum class Mode { Adaptive, Conventional };
+enum class PhotonFilter { None, Cone };
+
+struct PhotonSettings {
+    int caustic = 25000;      // photons emitted for the caustic map
+    int global = 500000;      // photons emitted for the global map
+    int k = 100;              // nearest photons per radiance estimate
+    float max_radius = 0.1f;  // search radius cap (scene units)
+    PhotonFilter filter = PhotonFilter::Cone;
+    float cone_k = 1.1f;      // cone filter constant (Jensen), >= 1
+    int max_bounces = 16;     // photon path length cap (after Russian roulette)
+};
+
+struct SamplingSettings {
+    int light_samples = 64;  // m stratified area-light samples (a perfect square)
+    int aa = 4;              // n: n x n stratified sub-samples per pixel
+    int max_specular_depth = 8;
+    float min_throughput = 0.01f;  // eye specular branches below this are dropped
+};
+
+struct OutputSettings {
+    float exposure = 0;  // PNG preview: multiply by 2^exposure before tone mapping
+};
+
+struct Scene {
+    std::string path;  // the file it was loaded from
+    int width = 300, height = 450;
+    Camera camera;
+    std::vector<Material> materials;
+    std::vector<Object> objects;
+    std::vector<Sphere> spheres;
+    std::vector<Quad> quads;          // includes the 6 faces of each box
+    std::vector<Triangle> triangles;  // from meshes
+    std::vector<AreaLight> area_lights;
+    std::vector<PointLight> point_lights;
+    PhotonSettings photons;
+    SamplingSettings sampling;
+    OutputSettings output;
+    Mode mode = Mode::Adaptive;
+    uint32_t seed = 1;
+    // Every effective setting after defaults and --set, as nested JSON with the file's
+    // key names (goes into stats.json "settings" and `apm-engine info`).
+    nlohmann::json settings;
+};
+
+struct Override {  // one --set key.path=value
+    std::string path;
+    std::string value;
+};
+
+// Parses and validates a scene file with the overrides applied on top of it.
+// Throws SceneError (never anything else for bad input). Reads mesh files relative
+// to the scene file's folder.
+Scene load_scene(const std::string& path, const std::vector<Override>& overrides = {});
+
+// Same, from YAML text (`origin` names it in error messages; meshes relative to cwd).
+Scene load_scene_from_string(const std::string& yaml, const std::string& origin,
+                             const std::vector<Override>& overrides = {});
+
+// Parses "key.path=value" (throws SceneError on a malformed one).
+Override parse_override(const std::string& text);
+
+const char* to_string(Mode m);
+const char* to_string(MaterialType t);
+
+}  // namespace apm

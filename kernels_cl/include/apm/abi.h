@@ -1,0 +1,168 @@
+// Structs and constants shared by the host (C++) and the kernels (OpenCL C).
+// This is the only definition of each; the host includes it inside namespace apm::abi
+// and proves the layout with static_asserts (engine/cl/abi_check.cpp) and a probe
+// kernel (kernels_cl/abi_probe.cl, checked by python/tests/test_abi.py).
+//
+// Layout rules: no 3-vectors (OpenCL pads float3 to 16 bytes), only 4-byte scalars,
+// every struct a multiple of 16 bytes, integers never hidden in float lanes
+// (PERFORMANCE_NOTES.md, pitfall 1).
+#ifndef APM_ABI_H
+#define APM_ABI_H
+
+#include "apm/device.h"
+
+#if !APM_DEVICE_CODE
+namespace apm::abi {
+#endif
+
+typedef struct Float3 {
+    float x, y, z;
+} Float3;
+
+// ---- Materials ----
+#define APM_MAT_DIFFUSE 0
+#define APM_MAT_MIRROR 1
+#define APM_MAT_DIELECTRIC 2
+#define APM_MAT_PHONG 3
+#define APM_MAT_EMITTER 4
+
+typedef struct Material {
+    Float3 color0;  // diffuse albedo | mirror reflectance | dielectric tint | phong kd |
+                    // emitter radiance
+    int type;       // APM_MAT_*
+    Float3 color1;  // phong ks (unused otherwise)
+    float ior;      // dielectric index of refraction
+    float exponent; // phong exponent
+    int light;      // emitter: index into the light array, else -1
+    int pad0, pad1;
+} Material;
+
+// ---- Primitives ----
+#define APM_PRIM_SPHERE 0
+#define APM_PRIM_TRIANGLE 1
+#define APM_PRIM_QUAD 2  // parallelogram p0 + u*e1 + v*e2, u,v in [0,1]
+
+typedef struct Prim {
+    Float3 p0;  // sphere centre | triangle v0 | quad corner
+    int type;   // APM_PRIM_*
+    Float3 e1;  // sphere: (radius, radius^2, 0) | triangle/quad edge 1
+    int material;
+    Float3 e2;  // triangle/quad edge 2
+    int object; // scene object (shape entry) this primitive belongs to
+    Float3 n;   // triangle/quad unit geometric normal, cross(e1, e2) direction
+    int pad;
+} Prim;
+
+// ---- BVH (flattened depth-first; left child of an inner node is the next node) ----
+typedef struct BvhNode {
+    float bmin[3];
+    int offset;  // leaf: first index into the primitive index array; inner: right child
+    float bmax[3];
+    int count;   // leaf: number of primitives (> 0); inner: -(split axis + 1)
+} BvhNode;
+
+// ---- Lights ----
+#define APM_LIGHT_AREA 0
+#define APM_LIGHT_POINT 1
+
+typedef struct Light {
+    Float3 p0;        // area: corner | point: position
+    int type;         // APM_LIGHT_*
+    Float3 e1;        // area: edge 1
+    int prim;         // area: index of its emitter primitive, else -1
+    Float3 e2;        // area: edge 2
+    float area;       // area: |e1 x e2|
+    Float3 n;         // area: unit normal; it emits on this side only
+    float power_lum;  // total emitted power (luminance-weighted), for budget splits
+    Float3 radiance;  // area: emitted radiance | point: radiant intensity
+    int pad;
+} Light;
+
+// ---- Camera (pinhole) ----
+typedef struct Camera {
+    Float3 origin;
+    int width;
+    Float3 forward;  // unit view direction
+    int height;
+    Float3 right;    // scaled by tan(fov/2) * aspect
+    int pad0;
+    Float3 up;       // scaled by tan(fov/2)
+    int pad1;
+} Camera;
+
+// ---- Photon tracing ----
+#define APM_MAP_GLOBAL 0
+#define APM_MAP_CAUSTIC 1
+
+// Photon.info bit layout.
+#define APM_PHOTON_BOUNCE_MASK 0xffu         // diffuse-or-specular bounces before this hit
+#define APM_PHOTON_DIFFUSE_BEFORE 0x100u     // >= 1 diffuse bounce before: indirect light
+#define APM_PHOTON_SPECULAR_BEFORE 0x200u    // >= 1 specular bounce before
+#define APM_PHOTON_DEPTH_SHIFT 16u           // adaptive refinement depth (bits 16..23)
+
+typedef struct Photon {
+    Float3 position;
+    uint normal_oct;  // surface normal, octahedral 2x16-bit encoding
+    Float3 power;     // watts (RGB)
+    uint info;        // APM_PHOTON_* bits
+} Photon;
+
+// One emission batch: the photons of one map from one light (towards one caustic
+// target for the caustic map). Cell i of a grid_x * grid_y stratification of the
+// light's direction domain is photon i.
+typedef struct EmitBatch {
+    int light;
+    int map;            // APM_MAP_*
+    int target;         // caustic: index into the caustic target array; global: -1
+    int grid_x;
+    int grid_y;
+    int first_path;     // global path id of cell 0 (for the deterministic order)
+    uint seed;
+    int max_bounces;
+    int num_targets;    // caustic targets (for the balance weight)
+    int capacity;       // photon buffer capacity
+    float ray_epsilon;
+    float power_scale;  // global: light power / cells; caustic: 1 / cells of this target
+} EmitBatch;
+
+// A caustic target: a bounding sphere of one specular object.
+typedef struct CausticTarget {
+    Float3 center;
+    float radius;
+    int cells;  // photons aimed at this target from each light (balance weight)
+    int pad0, pad1, pad2;
+} CausticTarget;
+
+// ---- Eye pass ----
+typedef struct EyeParams {
+    int first_pixel;   // tile start (row-major pixel index)
+    int num_pixels;    // pixels in this tile
+    int aa_n;          // n: n x n stratified sub-samples per pixel
+    int max_hits;      // hit-record slots per sub-sample
+    int max_specular_depth;
+    float min_throughput;  // specular branches below this weight are dropped
+    float ray_epsilon;
+    uint seed;
+    int num_lights;
+    int light_samples_x;  // m = light_samples_x * light_samples_y stratified samples
+    int light_samples_y;
+    int pad;
+} EyeParams;
+
+// A diffuse or glossy shading point reached by an eye path.
+typedef struct HitRecord {
+    Float3 position;
+    int material;
+    Float3 normal;  // shading normal, facing the incoming ray
+    int pixel;      // row-major pixel index
+    Float3 weight;  // path throughput times the sub-sample weight 1/n^2
+    uint sample;    // sub-sample index within the pixel (for the light-sampling seed)
+    Float3 wo;      // unit direction back along the incoming ray
+    int pad;
+} HitRecord;
+
+#if !APM_DEVICE_CODE
+}  // namespace apm::abi
+#endif
+
+#endif  // APM_ABI_H
