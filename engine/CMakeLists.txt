@@ -24,7 +24,7 @@ target_include_directories(apm_photon PUBLIC ${NANOFLANN_INCLUDE_DIR})
 target_link_libraries(apm_photon PUBLIC apm_scene apm_cl Threads::Threads PRIVATE fmt::fmt)
 
 apm_module(output)
-target_link_libraries(apm_output PUBLIC apm_scene PRIVATE OpenImageIO::OpenImageIO
+target_link_libraries(apm_output PUBLIC apm_scene PRIVATE PkgConfig::OIIO
                       fmt::fmt)
 
 apm_module(render)

@@ -19,7 +19,7 @@ endfunction()
 apm_test(scene)
 apm_test(accel)
 apm_test(photon)
-apm_test(output OpenImageIO::OpenImageIO)
+apm_test(output PkgConfig::OIIO)
 apm_test(render)
 
 # The pyopencl kernel tests, run with the project venv's interpreter.
