@@ -1,6 +1,6 @@
 // Structs and constants shared by the host (C++) and the kernels (OpenCL C).
 // This is the only definition of each; the host includes it inside namespace apm::abi
-// and proves the layout with static_asserts (engine/cl/abi_check.cpp) and a probe
+// and a test compares its layout with what the device compiler makes of it: the probe
 // kernel (kernels_cl/abi_probe.cl, checked by python/tests/test_abi.py).
 //
 // Layout rules: no 3-vectors (OpenCL pads float3 to 16 bytes), only 4-byte scalars,

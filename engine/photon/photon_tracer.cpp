@@ -1,0 +1,169 @@
+#include "engine/photon/photon_tracer.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numbers>
+#include <numeric>
+
+namespace apm {
+
+void stratify(int cells, int& grid_x, int& grid_y) {
+    int a = std::max(1, static_cast<int>(std::sqrt(static_cast<double>(cells))));
+    while (a > 1 && cells % a != 0) --a;
+    grid_x = a;
+    grid_y = cells / a;
+}
+
+std::vector<int> split_budget(int total, const std::vector<double>& weights) {
+    std::vector<int> out(weights.size(), 0);
+    double sum = std::accumulate(weights.begin(), weights.end(), 0.0);
+    if (weights.empty() || sum <= 0) return out;
+    std::vector<std::pair<double, size_t>> rest;
+    int used = 0;
+    for (size_t i = 0; i < weights.size(); ++i) {
+        double share = total * weights[i] / sum;
+        out[i] = static_cast<int>(std::floor(share));
+        used += out[i];
+        rest.push_back({share - out[i], i});
+    }
+    std::stable_sort(rest.begin(), rest.end(),
+                     [](auto& a, auto& b) { return a.first > b.first; });
+    for (int i = 0; i < total - used; ++i) ++out[rest[i % rest.size()].second];
+    return out;
+}
+
+PhotonTracer::PhotonTracer(ClContext& cl, const DeviceScene& scene,
+                           std::vector<abi::Light> lights,
+                           std::vector<abi::CausticTarget> targets, float ray_epsilon)
+    : cl_(cl),
+      scene_(scene),
+      lights_(std::move(lights)),
+      targets_(std::move(targets)),
+      ray_epsilon_(ray_epsilon),
+      kernel_(cl.build("photon_trace.cl"), "Photon_Trace") {}
+
+void PhotonTracer::run_batch(abi::EmitBatch b, const cl::Buffer& targets,
+                             std::vector<abi::Photon>& out, MapStats& stats) {
+    const size_t cells = static_cast<size_t>(b.grid_x) * b.grid_y;
+    stats.emitted += static_cast<long long>(cells);
+    // Capacity guess; the kernel counts past it and we rerun once with the exact size.
+    size_t capacity = b.map == APM_MAP_GLOBAL ? 3 * cells + 1024 : cells + 1024;
+    for (int attempt = 0; attempt < 2; ++attempt) {
+        cl::Buffer photons(cl_.context(), CL_MEM_WRITE_ONLY, capacity * sizeof(abi::Photon));
+        cl::Buffer keys(cl_.context(), CL_MEM_WRITE_ONLY, capacity * sizeof(uint32_t));
+        int zero[2] = {0, 0};
+        cl::Buffer counter(cl_.context(), CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR,
+                           sizeof(zero), zero);
+        b.capacity = static_cast<int>(capacity);
+        int arg = 0;
+        kernel_.setArg(arg++, scene_.nodes);
+        kernel_.setArg(arg++, scene_.prims);
+        kernel_.setArg(arg++, scene_.materials);
+        kernel_.setArg(arg++, scene_.lights);
+        kernel_.setArg(arg++, targets);
+        kernel_.setArg(arg++, b);
+        kernel_.setArg(arg++, photons);
+        kernel_.setArg(arg++, keys);
+        kernel_.setArg(arg++, counter);
+        cl_.queue().enqueueNDRangeKernel(kernel_, cl::NullRange, global_range(cells),
+                                         cl::NDRange(kLocalSize));
+        int counts[2] = {0, 0};
+        cl_.queue().enqueueReadBuffer(counter, CL_TRUE, 0, sizeof(counts), counts);
+        int count = counts[0];
+        if (static_cast<size_t>(count) > capacity) {
+            capacity = static_cast<size_t>(count);
+            continue;
+        }
+        std::vector<abi::Photon> got;
+        std::vector<uint32_t> key;
+        read_back(cl_, photons, got, count);
+        read_back(cl_, keys, key, count);
+        // Atomic slots come in thread order; the path/bounce key restores one order.
+        std::vector<uint32_t> idx(count);
+        std::iota(idx.begin(), idx.end(), 0u);
+        std::sort(idx.begin(), idx.end(), [&](uint32_t a, uint32_t c) { return key[a] < key[c]; });
+        out.reserve(out.size() + count);
+        for (uint32_t i : idx) out.push_back(got[i]);
+        stats.stored += count;
+        stats.rays += counts[1];
+        return;
+    }
+}
+
+PhotonTraceResult PhotonTracer::trace(const PhotonSettings& settings, uint32_t seed) {
+    auto t0 = std::chrono::steady_clock::now();
+    PhotonTraceResult result;
+    std::vector<double> power;
+    for (const auto& l : lights_) power.push_back(l.power_lum);
+    int first_path = 0;
+
+    // ---- Global map: every light's whole emission domain ----
+    std::vector<int> global = split_budget(settings.global, power);
+    cl::Buffer no_targets = upload(cl_, std::vector<abi::CausticTarget>{});
+    for (size_t li = 0; li < lights_.size(); ++li) {
+        if (global[li] == 0) continue;
+        const abi::Light& l = lights_[li];
+        abi::EmitBatch b{};
+        b.light = static_cast<int>(li);
+        b.map = APM_MAP_GLOBAL;
+        b.target = -1;
+        stratify(global[li], b.grid_x, b.grid_y);
+        b.first_path = first_path;
+        b.seed = seed;
+        b.max_bounces = settings.max_bounces;
+        b.ray_epsilon = ray_epsilon_;
+        const float pi = std::numbers::pi_v<float>;
+        float extent = l.type == APM_LIGHT_AREA ? pi * l.area : 4 * pi;
+        b.power_scale = extent / static_cast<float>(global[li]);
+        run_batch(b, no_targets, result.global, result.global_stats);
+        first_path += global[li];
+        Vec3 le(l.radiance.x, l.radiance.y, l.radiance.z);
+        result.global_stats.emitted_power =
+            result.global_stats.emitted_power + le * (extent);
+    }
+
+    // ---- Caustic map: towards the specular objects' bounding spheres ----
+    if (!targets_.empty() && settings.caustic > 0) {
+        std::vector<int> caustic = split_budget(settings.caustic, power);
+        for (size_t li = 0; li < lights_.size(); ++li) {
+            if (caustic[li] == 0) continue;
+            const abi::Light& l = lights_[li];
+            Vec3 c = Vec3(l.p0.x, l.p0.y, l.p0.z);
+            if (l.type == APM_LIGHT_AREA)
+                c = c + Vec3(l.e1.x + l.e2.x, l.e1.y + l.e2.y, l.e1.z + l.e2.z) * 0.5f;
+            // Share of this light's caustic photons per target: the solid angle each
+            // target subtends from the light's centre.
+            std::vector<double> omega;
+            for (const auto& t : targets_) {
+                Vec3 d = Vec3(t.center.x, t.center.y, t.center.z) - c;
+                double d2 = dot(d, d), r2 = double(t.radius) * t.radius;
+                omega.push_back(d2 > r2 ? 1.0 - std::sqrt(1.0 - r2 / d2) : 0.0);
+            }
+            std::vector<int> cells = split_budget(caustic[li], omega);
+            std::vector<abi::CausticTarget> targets = targets_;
+            for (size_t k = 0; k < targets.size(); ++k) targets[k].cells = cells[k];
+            cl::Buffer tbuf = upload(cl_, targets);
+            for (size_t k = 0; k < targets.size(); ++k) {
+                if (cells[k] == 0) continue;
+                abi::EmitBatch b{};
+                b.light = static_cast<int>(li);
+                b.map = APM_MAP_CAUSTIC;
+                b.target = static_cast<int>(k);
+                stratify(cells[k], b.grid_x, b.grid_y);
+                b.first_path = first_path;
+                b.seed = seed ^ 0xc0ffee11u;
+                b.max_bounces = settings.max_bounces;
+                b.num_targets = static_cast<int>(targets.size());
+                b.ray_epsilon = ray_epsilon_;
+                run_batch(b, tbuf, result.caustic, result.caustic_stats);
+                first_path += cells[k];
+            }
+        }
+    }
+    result.seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return result;
+}
+
+}  // namespace apm

@@ -1,0 +1,82 @@
+#include "engine/render/eye_pass.h"
+
+#include <cmath>
+
+namespace apm {
+
+EyePass::EyePass(ClContext& cl, const DeviceScene& scene, const Scene& s, float eps)
+    : cl_(cl),
+      scene_(scene),
+      eye_(cl.build("eye_trace.cl"), "Eye_Trace"),
+      shade_(cl.build("shade.cl"), "Shade_Direct") {
+    params_.aa_n = s.sampling.aa;
+    params_.max_hits = kMaxHits;
+    params_.max_specular_depth = s.sampling.max_specular_depth;
+    params_.min_throughput = s.sampling.min_throughput;
+    params_.ray_epsilon = eps;
+    params_.seed = s.seed;
+    params_.num_lights = scene.num_lights;
+    int side = static_cast<int>(std::lround(std::sqrt(s.sampling.light_samples)));
+    params_.light_samples_x = side;
+    params_.light_samples_y = s.sampling.light_samples / side;
+}
+
+void EyePass::run(int first_pixel, int num_pixels, TileResult& out) {
+    abi::EyeParams p = params_;
+    p.first_pixel = first_pixel;
+    p.num_pixels = num_pixels;
+    const size_t samples = static_cast<size_t>(num_pixels) * p.aa_n * p.aa_n;
+    const size_t slots = samples * p.max_hits;
+    auto& ctx = cl_.context();
+    cl::Buffer hits(ctx, CL_MEM_READ_WRITE, slots * sizeof(abi::HitRecord));
+    cl::Buffer counts(ctx, CL_MEM_READ_WRITE, samples * sizeof(int));
+    cl::Buffer emission(ctx, CL_MEM_WRITE_ONLY, samples * 3 * sizeof(float));
+    cl::Buffer direct(ctx, CL_MEM_WRITE_ONLY, slots * 3 * sizeof(float));
+    int zero[2] = {0, 0};
+    cl::Buffer rays(ctx, CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sizeof(zero), zero);
+
+    int a = 0;
+    eye_.setArg(a++, scene_.nodes);
+    eye_.setArg(a++, scene_.prims);
+    eye_.setArg(a++, scene_.materials);
+    eye_.setArg(a++, scene_.camera);
+    eye_.setArg(a++, p);
+    eye_.setArg(a++, hits);
+    eye_.setArg(a++, counts);
+    eye_.setArg(a++, emission);
+    eye_.setArg(a++, cl::Buffer(rays));
+    auto& q = cl_.queue();
+    q.enqueueNDRangeKernel(eye_, cl::NullRange, global_range(samples),
+                           cl::NDRange(kLocalSize));
+
+    cl::Buffer shadow_rays(ctx, CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sizeof(int),
+                           zero);
+    a = 0;
+    shade_.setArg(a++, scene_.nodes);
+    shade_.setArg(a++, scene_.prims);
+    shade_.setArg(a++, scene_.materials);
+    shade_.setArg(a++, scene_.lights);
+    shade_.setArg(a++, p);
+    shade_.setArg(a++, hits);
+    shade_.setArg(a++, counts);
+    shade_.setArg(a++, direct);
+    shade_.setArg(a++, shadow_rays);
+    q.enqueueNDRangeKernel(shade_, cl::NullRange, global_range(slots),
+                           cl::NDRange(kLocalSize));
+
+    out.first_pixel = first_pixel;
+    out.num_pixels = num_pixels;
+    out.samples_per_pixel = p.aa_n * p.aa_n;
+    out.max_hits = p.max_hits;
+    read_back(cl_, hits, out.hits, slots);
+    read_back(cl_, counts, out.hit_counts, samples);
+    read_back(cl_, emission, out.emission, samples * 3);
+    read_back(cl_, direct, out.direct, slots * 3);
+    int n = 0;
+    q.enqueueReadBuffer(rays, CL_TRUE, 0, sizeof(int), &n);
+    out.eye_rays = n;
+    q.enqueueReadBuffer(shadow_rays, CL_TRUE, 0, sizeof(int), &n);
+    out.shadow_rays = n;
+}
+
+}  // namespace apm

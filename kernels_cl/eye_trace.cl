@@ -1,0 +1,114 @@
+// Step 2, eye pass: traces each pixel sub-sample through its Whitted-style specular
+// chain (mirror reflection; dielectric reflection and refraction, both followed) and
+// records every diffuse or glossy shading point it reaches. Light seen along the chain
+// is accumulated as emission.
+#include "apm/bvh.h"
+#include "apm/camera.h"
+#include "apm/material.h"
+
+#define APM_EYE_STACK 16
+
+typedef struct EyeBranch {
+    float3 o, d, throughput;
+    int depth;
+} EyeBranch;
+
+// One work-item per sub-sample of the tile: sample = pixel_in_tile * n^2 + sub-sample.
+__kernel void Eye_Trace(__global const BvhNode* nodes, __global const Prim* prims,
+                        __global const Material* materials, __global const Camera* camera,
+                        EyeParams params, __global HitRecord* hits,
+                        __global int* hit_counts, __global float* emission,
+                        __global volatile int* rays) {
+    int sample = get_global_id(0);
+    int per_pixel = params.aa_n * params.aa_n;
+    if (sample >= params.num_pixels * per_pixel) return;
+    int pixel = params.first_pixel + sample / per_pixel;
+    int sub = sample % per_pixel;
+    Rng rng = Rng_Init(params.seed, (uint)pixel, (uint)sub);
+    float px = (float)(pixel % camera->width), py = (float)(pixel / camera->width);
+    // Stratified sub-sample (sub % n, sub / n) of the pixel, jittered.
+    float x = px + ((float)(sub % params.aa_n) + Rng_Next(&rng)) / (float)params.aa_n;
+    float y = py + ((float)(sub / params.aa_n) + Rng_Next(&rng)) / (float)params.aa_n;
+
+    SceneRef s = {nodes, prims};
+    EyeBranch stack[APM_EYE_STACK];
+    int sp = 0;
+    stack[sp].o = F3(camera->origin);
+    stack[sp].d = Camera_Direction(camera, x, y);
+    stack[sp].throughput = (float3)(1.0f / (float)per_pixel);
+    stack[sp].depth = 0;
+    ++sp;
+    int count = 0;
+    float3 emitted = (float3)(0.0f);
+    __global HitRecord* out = hits + (size_t)sample * params.max_hits;
+
+    int traced = 0;
+    while (sp > 0) {
+        EyeBranch br = stack[--sp];
+        ++traced;
+        Ray ray;
+        ray.o = br.o;
+        ray.d = br.d;
+        ray.tmin = br.depth == 0 ? 0.0f : params.ray_epsilon;
+        ray.tmax = INFINITY;
+        Hit h = Bvh_Traverse(s, &ray, false);
+        if (h.prim < 0) continue;  // black background
+        __global const Prim* p = prims + h.prim;
+        __global const Material* m = materials + p->material;
+        float3 xh = ray.o + h.t * ray.d;
+        float3 ng = Prim_Normal(p, xh);
+        bool front = dot(ng, ray.d) < 0.0f;
+        float3 n = front ? ng : -ng;
+        if (m->type == APM_MAT_EMITTER) {
+            if (front) emitted += br.throughput * F3(m->color0);
+            continue;
+        }
+        if (!Material_IsSpecular(m->type)) {
+            if (count < params.max_hits) {
+                HitRecord r;
+                r.position = ToFloat3(xh + n * params.ray_epsilon);
+                r.material = p->material;
+                r.normal = ToFloat3(n);
+                r.pixel = pixel;
+                r.weight = ToFloat3(br.throughput);
+                r.sample = (uint)sub;
+                r.wo = ToFloat3(-ray.d);
+                r.pad = 0;
+                out[count++] = r;
+            }
+            continue;
+        }
+        // ---- Specular chain: push the continuations that still matter ----
+        if (br.depth >= params.max_specular_depth) continue;
+        float3 refl_t, refr_t = (float3)(0.0f);
+        float3 refr_d = (float3)(0.0f);
+        if (m->type == APM_MAT_MIRROR) {
+            refl_t = br.throughput * F3(m->color0);
+        } else {
+            float eta = front ? 1.0f / m->ior : m->ior;
+            float fr = Fresnel_Dielectric(-dot(ray.d, n), eta);
+            refl_t = br.throughput * fr;
+            if (fr < 1.0f) {
+                refr_t = br.throughput * (1.0f - fr) * F3(m->color0);
+                refr_d = Refract(ray.d, n, eta);
+            }
+        }
+        if (Luminance(refr_t) >= params.min_throughput && sp < APM_EYE_STACK) {
+            stack[sp].o = xh - n * params.ray_epsilon;
+            stack[sp].d = refr_d;
+            stack[sp].throughput = refr_t;
+            stack[sp].depth = br.depth + 1;
+            ++sp;
+        }
+        if (Luminance(refl_t) >= params.min_throughput && sp < APM_EYE_STACK) {
+            stack[sp].o = xh + n * params.ray_epsilon;
+            stack[sp].d = Reflect(ray.d, n);
+            stack[sp].throughput = refl_t;
+            stack[sp].depth = br.depth + 1;
+            ++sp;
+        }
+    }
+    atomic_add(rays, traced);
+    hit_counts[sample] = count;
+    vstore3(emitted, sample, emission);
+}

@@ -1,0 +1,52 @@
+// Scattering functions: the diffuse and Phong BRDFs, mirror reflection, and the
+// dielectric's Fresnel reflectance and Snell refraction.
+#ifndef APM_MATERIAL_H
+#define APM_MATERIAL_H
+
+#include "apm/math.h"
+
+APM_INLINE float3 Reflect(float3 d, float3 n) { return d - 2.0f * dot(d, n) * n; }
+
+// Unpolarised Fresnel reflectance at a dielectric boundary; cos_i > 0 measured on the
+// incident side, eta = n_incident / n_transmitted. Returns 1 for total internal reflection.
+APM_INLINE float Fresnel_Dielectric(float cos_i, float eta) {
+    float sin2_t = eta * eta * fmax(0.0f, 1.0f - cos_i * cos_i);
+    if (sin2_t >= 1.0f) return 1.0f;
+    float cos_t = sqrt(1.0f - sin2_t);
+    float rs = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
+    float rp = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
+    return 0.5f * (rs * rs + rp * rp);
+}
+
+// Snell refraction of unit d about the unit normal n facing the incident side.
+APM_INLINE float3 Refract(float3 d, float3 n, float eta) {
+    float cos_i = -dot(d, n);
+    float sin2_t = eta * eta * fmax(0.0f, 1.0f - cos_i * cos_i);
+    float cos_t = sqrt(fmax(0.0f, 1.0f - sin2_t));
+    return normalize(eta * d + (eta * cos_i - cos_t) * n);
+}
+
+APM_INLINE bool Material_IsSpecular(int type) {
+    return type == APM_MAT_MIRROR || type == APM_MAT_DIELECTRIC;
+}
+
+// The diffuse part of a shading point's BRDF times pi (its "albedo"), which the
+// photon-map estimates use.
+APM_INLINE float3 Material_DiffuseAlbedo(__global const Material* m) {
+    return F3(m->color0);
+}
+
+// BRDF value for unit n (facing wo), wo (towards the viewer) and wi (towards the light).
+// Phong is the normalised modified Phong lobe ks (e+2)/(2 pi) cos^e(alpha).
+APM_INLINE float3 Material_Brdf(__global const Material* m, float3 n, float3 wo, float3 wi) {
+    float3 f = F3(m->color0) * APM_INV_PI;
+    if (m->type == APM_MAT_PHONG) {
+        float c = dot(Reflect(-wi, n), wo);
+        if (c > 0.0f)
+            f += F3(m->color1) * ((m->exponent + 2.0f) * (0.5f * APM_INV_PI)) *
+                 pow(c, m->exponent);
+    }
+    return f;
+}
+
+#endif  // APM_MATERIAL_H

@@ -1,0 +1,68 @@
+// Step 2, direct light: for each recorded shading point, the light arriving from every
+// light source, with m stratified shadow-ray samples over each area light.
+#include "apm/bvh.h"
+#include "apm/material.h"
+
+APM_INLINE float3 Light_Direct(SceneRef s, __global const Light* light,
+                               __global const Material* m, float3 x, float3 n, float3 wo,
+                               EyeParams params, Rng* rng, int* rays) {
+    float3 sum = (float3)(0.0f);
+    if (light->type == APM_LIGHT_POINT) {
+        float3 to_l = F3(light->p0) - x;
+        float d2 = dot(to_l, to_l);
+        float dist = sqrt(d2);
+        float3 wi = to_l / dist;
+        float cos_x = dot(n, wi);
+        if (cos_x <= 0.0f) return sum;
+        Ray ray = {x, wi, 0.0f, dist * (1.0f - 1e-4f)};
+        ++*rays;
+        if (Bvh_Traverse(s, &ray, true).prim >= 0) return sum;
+        return Material_Brdf(m, n, wo, wi) * F3(light->radiance) * (cos_x / d2);
+    }
+    float3 ln = F3(light->n), p0 = F3(light->p0), e1 = F3(light->e1), e2 = F3(light->e2);
+    int lx = params.light_samples_x, ly = params.light_samples_y;
+    for (int j = 0; j < ly; ++j) {
+        for (int i = 0; i < lx; ++i) {
+            float u = ((float)i + Rng_Next(rng)) / (float)lx;
+            float v = ((float)j + Rng_Next(rng)) / (float)ly;
+            float3 to_l = p0 + u * e1 + v * e2 - x;
+            float d2 = dot(to_l, to_l);
+            float dist = sqrt(d2);
+            float3 wi = to_l / dist;
+            float cos_x = dot(n, wi), cos_l = -dot(ln, wi);
+            if (cos_x <= 0.0f || cos_l <= 0.0f) continue;
+            // Stop short of the light's own surface so that it does not occlude itself.
+            Ray ray = {x, wi, 0.0f, dist * (1.0f - 1e-4f)};
+            ++*rays;
+            if (Bvh_Traverse(s, &ray, true).prim >= 0) continue;
+            sum += Material_Brdf(m, n, wo, wi) * (cos_x * cos_l / d2);
+        }
+    }
+    return sum * F3(light->radiance) * (light->area / (float)(lx * ly));
+}
+
+// One work-item per hit-record slot; direct = weight * reflected direct radiance.
+__kernel void Shade_Direct(__global const BvhNode* nodes, __global const Prim* prims,
+                           __global const Material* materials,
+                           __global const Light* lights, EyeParams params,
+                           __global const HitRecord* hits,
+                           __global const int* hit_counts, __global float* direct,
+                           __global volatile int* rays) {
+    int slot = get_global_id(0);
+    int per_pixel = params.aa_n * params.aa_n;
+    if (slot >= params.num_pixels * per_pixel * params.max_hits) return;
+    int sample = slot / params.max_hits;
+    if (slot % params.max_hits >= hit_counts[sample]) return;
+    HitRecord r = hits[slot];
+    SceneRef s = {nodes, prims};
+    Rng rng = Rng_Init(params.seed ^ 0x5ad0beefU, (uint)r.pixel,
+                       r.sample * (uint)params.max_hits + (uint)(slot % params.max_hits));
+    float3 x = F3(r.position), n = F3(r.normal), wo = F3(r.wo);
+    __global const Material* m = materials + r.material;
+    float3 sum = (float3)(0.0f);
+    int traced = 0;
+    for (int l = 0; l < params.num_lights; ++l)
+        sum += Light_Direct(s, lights + l, m, x, n, wo, params, &rng, &traced);
+    vstore3(sum * F3(r.weight), slot, direct);
+    atomic_add(rays, traced);
+}

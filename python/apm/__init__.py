@@ -1,0 +1,1 @@
+"""Python side of apm-engine: kernel sources for pyopencl tests, and tools."""

@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# Installs whatever is missing (Debian 12 packages, the project venv) and builds
+# apm-engine in Release into build/. Idempotent: a second run only rebuilds what changed.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+packages=(
+    build-essential cmake pkg-config python3 python3-venv python3-dev
+    pocl-opencl-icd ocl-icd-opencl-dev opencl-headers opencl-clhpp-headers clinfo
+    libembree-dev libnanoflann-dev libopenimageio-dev openimageio-tools libyaml-cpp-dev
+    libglfw3-dev libimgui-dev libgtest-dev xvfb libgl1-mesa-dri
+    libcli11-dev nlohmann-json3-dev libfmt-dev libtinyobjloader-dev
+)
+missing=()
+for p in "${packages[@]}"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" ||
+        missing+=("$p")
+done
+if ((${#missing[@]})); then
+    echo "setup: installing ${missing[*]}" >&2
+    export DEBIAN_FRONTEND=noninteractive
+    apt-get update -qq
+    apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+
+# pyopencl, numpy, pytest for the kernel tests, in a project venv.
+if [ ! -x .venv/bin/python ] ||
+    ! .venv/bin/python -c "import pyopencl, numpy, pytest" 2>/dev/null; then
+    echo "setup: creating .venv" >&2
+    python3 -m venv .venv
+    .venv/bin/pip install -q --disable-pip-version-check -r python/requirements.txt
+fi
+
+jobs=$(nproc)
+if [ ! -f build/CMakeCache.txt ]; then
+    cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DAPM_PYTHON="$PWD/.venv/bin/python" >/dev/null
+fi
+cmake --build build -j "$jobs" 2>&1 | grep -vE '^\[ *[0-9]+%\]|^-- ' || true
+test "${PIPESTATUS[0]}" -eq 0

@@ -1,0 +1,210 @@
+// The OpenCL BVH traversal (kernels_cl/trace_rays.cl over the Embree-built flat BVH)
+// against Embree's own intersector (rtcIntersect1 / rtcOccluded1) on random rays.
+#include <embree3/rtcore.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "engine/accel/bvh_builder.h"
+#include "engine/cl/device_scene.h"
+
+namespace apm {
+namespace {
+
+struct Geometry {
+    std::vector<abi::Prim> prims;
+};
+
+abi::Float3 f3(float x, float y, float z) { return {x, y, z}; }
+
+// A cluttered box: spheres, quads and many small triangles, overlapping freely.
+std::vector<abi::Prim> random_prims(std::mt19937& rng) {
+    std::uniform_real_distribution<float> pos(-1, 1), size(0.02f, 0.3f);
+    std::vector<abi::Prim> prims;
+    auto planar = [&](int type, float s) {
+        abi::Prim p{};
+        p.type = type;
+        p.p0 = f3(pos(rng), pos(rng), pos(rng));
+        p.e1 = f3(s * pos(rng), s * pos(rng), s * pos(rng));
+        p.e2 = f3(s * pos(rng), s * pos(rng), s * pos(rng));
+        float nx = p.e1.y * p.e2.z - p.e1.z * p.e2.y, ny = p.e1.z * p.e2.x - p.e1.x * p.e2.z,
+              nz = p.e1.x * p.e2.y - p.e1.y * p.e2.x, l = std::sqrt(nx * nx + ny * ny + nz * nz);
+        p.n = f3(nx / l, ny / l, nz / l);
+        return p;
+    };
+    for (int i = 0; i < 60; ++i) {
+        abi::Prim p{};
+        p.type = APM_PRIM_SPHERE;
+        float r = size(rng);
+        p.p0 = f3(pos(rng), pos(rng), pos(rng));
+        p.e1 = f3(r, r * r, 0);
+        prims.push_back(p);
+    }
+    for (int i = 0; i < 200; ++i) prims.push_back(planar(APM_PRIM_QUAD, size(rng)));
+    for (int i = 0; i < 5000; ++i) prims.push_back(planar(APM_PRIM_TRIANGLE, 0.15f));
+    return prims;
+}
+
+// Embree scene with one geometry per primitive so that geomID is our input index.
+struct EmbreeOracle {
+    RTCDevice device = rtcNewDevice(nullptr);
+    RTCScene scene = rtcNewScene(device);
+
+    explicit EmbreeOracle(const std::vector<abi::Prim>& prims) {
+        for (const auto& p : prims) {
+            RTCGeometry g;
+            if (p.type == APM_PRIM_SPHERE) {
+                g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_SPHERE_POINT);
+                auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(
+                    g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4, 16, 1));
+                v[0] = p.p0.x, v[1] = p.p0.y, v[2] = p.p0.z, v[3] = p.e1.x;
+            } else {
+                bool quad = p.type == APM_PRIM_QUAD;
+                g = rtcNewGeometry(device, quad ? RTC_GEOMETRY_TYPE_QUAD
+                                                : RTC_GEOMETRY_TYPE_TRIANGLE);
+                int nv = quad ? 4 : 3;
+                auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(
+                    g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 12, nv));
+                float c[4][3] = {{p.p0.x, p.p0.y, p.p0.z},
+                                 {p.p0.x + p.e1.x, p.p0.y + p.e1.y, p.p0.z + p.e1.z},
+                                 {p.p0.x + p.e1.x + p.e2.x, p.p0.y + p.e1.y + p.e2.y,
+                                  p.p0.z + p.e1.z + p.e2.z},
+                                 {p.p0.x + p.e2.x, p.p0.y + p.e2.y, p.p0.z + p.e2.z}};
+                int order[4] = {0, 1, 2, 3};
+                if (!quad) order[2] = 3;  // triangle v0, v0+e1, v0+e2
+                for (int i = 0; i < nv; ++i)
+                    for (int a = 0; a < 3; ++a) v[3 * i + a] = c[order[i]][a];
+                auto* idx = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
+                    g, RTC_BUFFER_TYPE_INDEX, 0, quad ? RTC_FORMAT_UINT4 : RTC_FORMAT_UINT3,
+                    quad ? 16 : 12, 1));
+                for (int i = 0; i < nv; ++i) idx[i] = i;
+            }
+            rtcCommitGeometry(g);
+            rtcAttachGeometry(scene, g);
+            rtcReleaseGeometry(g);
+        }
+        rtcCommitScene(scene);
+    }
+    ~EmbreeOracle() {
+        rtcReleaseScene(scene);
+        rtcReleaseDevice(device);
+    }
+};
+
+TEST(Traversal, MatchesEmbreeOnRandomRays) {
+    std::mt19937 rng(7);
+    std::vector<abi::Prim> input = random_prims(rng);
+    FlatBvh bvh = build_bvh(input);
+    ASSERT_LE(bvh.depth, 63);
+    std::vector<abi::Prim> prims = reorder(input, bvh);
+
+    const int n = 100000;
+    std::uniform_real_distribution<float> pos(-1.5f, 1.5f), dir(-1, 1), len(0.1f, 3.0f);
+    std::vector<float> rays(8 * n);
+    for (int i = 0; i < n; ++i) {
+        float d[3];
+        float l;
+        do {
+            d[0] = dir(rng), d[1] = dir(rng), d[2] = dir(rng);
+            l = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+        } while (l < 0.1f || l > 1);
+        float* r = &rays[8 * i];
+        r[0] = pos(rng), r[1] = pos(rng), r[2] = pos(rng), r[3] = 0;
+        r[4] = d[0] / l, r[5] = d[1] / l, r[6] = d[2] / l;
+        r[7] = i % 2 ? INFINITY : len(rng);  // half bounded, like shadow rays
+    }
+
+    ClContext cl;
+    cl::Program program = cl.build("trace_rays.cl");
+    cl::Buffer nodes = upload(cl, bvh.nodes), pbuf = upload(cl, prims),
+               rbuf = upload(cl, rays);
+    cl::Buffer tbuf(cl.context(), CL_MEM_WRITE_ONLY, n * sizeof(float));
+    cl::Buffer ibuf(cl.context(), CL_MEM_WRITE_ONLY, n * sizeof(int));
+    cl::Buffer obuf(cl.context(), CL_MEM_WRITE_ONLY, n * sizeof(int));
+    cl::Kernel closest(program, "Trace_Closest"), occluded(program, "Trace_Occluded");
+    closest.setArg(0, nodes), closest.setArg(1, pbuf), closest.setArg(2, rbuf);
+    closest.setArg(3, tbuf), closest.setArg(4, ibuf), closest.setArg(5, n);
+    occluded.setArg(0, nodes), occluded.setArg(1, pbuf), occluded.setArg(2, rbuf);
+    occluded.setArg(3, obuf), occluded.setArg(4, n);
+    cl.queue().enqueueNDRangeKernel(closest, cl::NullRange, global_range(n),
+                                    cl::NDRange(kLocalSize));
+    cl.queue().enqueueNDRangeKernel(occluded, cl::NullRange, global_range(n),
+                                    cl::NDRange(kLocalSize));
+    std::vector<float> t;
+    std::vector<int> id, occ;
+    read_back(cl, tbuf, t, n);
+    read_back(cl, ibuf, id, n);
+    read_back(cl, obuf, occ, n);
+
+    EmbreeOracle oracle(input);
+    RTCIntersectContext ctx;
+    int hits = 0, t_mismatch = 0, prim_mismatch = 0, occ_mismatch = 0;
+    for (int i = 0; i < n; ++i) {
+        const float* r = &rays[8 * i];
+        RTCRayHit rh{};
+        rh.ray.org_x = r[0], rh.ray.org_y = r[1], rh.ray.org_z = r[2], rh.ray.tnear = r[3];
+        rh.ray.dir_x = r[4], rh.ray.dir_y = r[5], rh.ray.dir_z = r[6], rh.ray.tfar = r[7];
+        rh.ray.mask = ~0u;
+        rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+        rtcInitIntersectContext(&ctx);
+        rtcIntersect1(oracle.scene, &ctx, &rh);
+        bool embree_hit = rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+        bool ours_hit = id[i] >= 0;
+        hits += embree_hit;
+        if (embree_hit != ours_hit) {
+            ++t_mismatch;
+        } else if (embree_hit) {
+            float tol = 1e-4f * std::max(1.0f, rh.ray.tfar);
+            if (std::fabs(t[i] - rh.ray.tfar) > tol) ++t_mismatch;
+            // Same primitive, unless two primitives are hit at the same distance.
+            else if (bvh.order[id[i]] != rh.hit.geomID) ++prim_mismatch;
+        }
+        RTCRay sr = rh.ray;
+        sr.tfar = r[7];
+        rtcInitIntersectContext(&ctx);
+        rtcOccluded1(oracle.scene, &ctx, &sr);
+        bool embree_occ = sr.tfar < 0;
+        occ_mismatch += embree_occ != (occ[i] != 0);
+    }
+    std::printf("rays %d, Embree hits %d, distance/hit mismatches %d, same-distance other "
+                "primitive %d, occlusion mismatches %d\n",
+                n, hits, t_mismatch, prim_mismatch, occ_mismatch);
+    EXPECT_GT(hits, n / 4);  // the test must exercise hits as well as misses
+    // Non-watertight Moller-Trumbore vs Embree's watertight test may differ only for
+    // rays through shared edges, which random rays almost never hit.
+    EXPECT_LE(t_mismatch, n / 20000);
+    EXPECT_LE(prim_mismatch, n / 20000);
+    EXPECT_LE(occ_mismatch, n / 20000);
+}
+
+TEST(Bvh, EveryPrimitiveInExactlyOneLeafAndBoundsNest) {
+    std::mt19937 rng(3);
+    std::vector<abi::Prim> input = random_prims(rng);
+    FlatBvh bvh = build_bvh(input);
+    std::vector<int> seen(input.size(), 0);
+    for (uint32_t i : bvh.order) ++seen[i];
+    for (int s : seen) ASSERT_EQ(s, 1);
+    // Each leaf's box contains its primitives' boxes; each inner box its children's.
+    for (size_t i = 0; i < bvh.nodes.size(); ++i) {
+        const auto& n = bvh.nodes[i];
+        auto contains = [&](const float lo[3], const float hi[3]) {
+            for (int a = 0; a < 3; ++a)
+                if (lo[a] < n.bmin[a] - 1e-6f || hi[a] > n.bmax[a] + 1e-6f) return false;
+            return true;
+        };
+        if (n.count > 0) {
+            for (int k = 0; k < n.count; ++k) {
+                float lo[3], hi[3];
+                prim_bounds(input[bvh.order[n.offset + k]], lo, hi);
+                ASSERT_TRUE(contains(lo, hi)) << "leaf " << i;
+            }
+        } else {
+            for (size_t c : {i + 1, static_cast<size_t>(n.offset)})
+                ASSERT_TRUE(contains(bvh.nodes[c].bmin, bvh.nodes[c].bmax)) << "node " << i;
+        }
+    }
+}
+
+}  // namespace
+}  // namespace apm
