@@ -20,7 +20,7 @@ apm_test(scene)
 apm_test(accel)
 apm_test(photon)
 apm_test(output PkgConfig::OIIO)
-apm_test(render)
+apm_test(render PkgConfig::OIIO)
 
 # The pyopencl kernel tests, run with the project venv's interpreter.
 set(APM_PYTHON "${PROJECT_SOURCE_DIR}/.venv/bin/python" CACHE FILEPATH

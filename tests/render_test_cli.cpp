@@ -1,0 +1,184 @@
+// End-to-end: the apm-engine binary on small versions of the shipped scenes, and its
+// handling of bad input (one "error:" line, non-zero exit, nothing written).
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include <OpenImageIO/imageio.h>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct CliRun {
+    int status;
+    std::string err, out;
+};
+
+std::string slurp(const fs::path& p) {
+    std::ifstream f(p);
+    std::stringstream s;
+    s << f.rdbuf();
+    return s.str();
+}
+
+CliRun run(const std::string& args) {
+    fs::path dir = fs::temp_directory_path() / "apm_cli_test";
+    fs::create_directories(dir);
+    std::string cmd = fmt::format("{} {} >{} 2>{}", APM_ENGINE_EXE, args,
+                                  (dir / "stdout").string(), (dir / "stderr").string());
+    int rc = std::system(cmd.c_str());
+    return {WEXITSTATUS(rc), slurp(dir / "stderr"), slurp(dir / "stdout")};
+}
+
+fs::path fresh_dir(const std::string& name) {
+    fs::path d = fs::temp_directory_path() / ("apm_test_" + name);
+    fs::remove_all(d);
+    fs::create_directories(d);
+    return d;
+}
+
+const char* kSmall =
+    "--set image.width=60 --set image.height=90 --set photons.global=20000 "
+    "--set photons.caustic=4000 --set sampling.aa=2 --set sampling.light_samples=16 "
+    "--quiet";
+
+std::vector<float> read_exr(const fs::path& p, std::vector<std::string>& names, int& w,
+                            int& h) {
+    auto in = OIIO::ImageInput::open(p.string());
+    EXPECT_TRUE(in) << OIIO::geterror();
+    const OIIO::ImageSpec& spec = in->spec();
+    w = spec.width, h = spec.height;
+    names = spec.channelnames;
+    std::vector<float> px(size_t(w) * h * spec.nchannels);
+    in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, px.data());
+    return px;
+}
+
+TEST(Cli, RendersCornellWithStatsAndSaneImage) {
+    fs::path d = fresh_dir("cornell");
+    CliRun r = run(fmt::format("render scenes/cornell.yaml --mode conventional {} -o {}",
+                            kSmall, (d / "c.exr").string()));
+    ASSERT_EQ(r.status, 0) << r.err;
+    for (const char* f : {"c.exr", "c.png", "c.stats.json", "c.photons"})
+        EXPECT_GT(fs::file_size(d / f), 0u) << f;
+    auto st = nlohmann::json::parse(slurp(d / "c.stats.json"));
+    EXPECT_EQ(st["mode"], "conventional");
+    EXPECT_NE(st["device"].get<std::string>().find("/"), std::string::npos);
+    EXPECT_EQ(st["image"]["width"], 60);
+    EXPECT_EQ(st["photons"]["global"]["emitted"], 20000);
+    EXPECT_EQ(st["photons"]["caustic"]["emitted"], 4000);
+    // Closed room: each global photon stores at least its first hit, most more.
+    EXPECT_GT(st["photons"]["global"]["stored"].get<long>(), 20000);
+    EXPECT_GT(st["photons"]["caustic"]["stored"].get<long>(), 0);
+    EXPECT_EQ(st["pixels"]["total"], 60 * 90);
+    EXPECT_EQ(st["pixels"]["aa_supersampled"], 60 * 90);
+    for (const char* k :
+         {"total", "kernel_build", "bvh", "photon_trace", "kdtree", "eye_pass", "output"})
+        EXPECT_TRUE(st["time_s"].contains(k)) << k;
+    for (const char* k : {"eye", "shadow", "photon"})
+        EXPECT_GT(st["rays"][k].get<long long>(), 0) << k;
+    // 60 * 90 pixels * 4 sub-samples start at least one eye ray each.
+    EXPECT_GE(st["rays"]["eye"].get<long long>(), 60 * 90 * 4);
+    EXPECT_EQ(st["settings"]["sampling"]["light_samples"], 16);
+    EXPECT_NEAR(st["photons"]["global"]["emitted_power"][1].get<double>(),
+                st["photons"]["light_power"][1].get<double>(), 1e-3);
+
+    std::vector<std::string> names;
+    int w, h;
+    std::vector<float> px = read_exr(d / "c.exr", names, w, h);
+    ASSERT_EQ(w, 60);
+    ASSERT_EQ(h, 90);
+    const size_t nc = names.size();
+    auto channel = [&](const std::string& n) {
+        auto it = std::find(names.begin(), names.end(), n);
+        EXPECT_NE(it, names.end()) << n;
+        return static_cast<size_t>(it - names.begin());
+    };
+    size_t R = channel("R"), dR = channel("direct.R"), cR = channel("caustic.R"),
+           iR = channel("indirect.R");
+    channel("refine.aa"), channel("refine.shadow"), channel("photons.density");
+    double mean = 0;
+    for (size_t p = 0; p < size_t(w) * h; ++p) {
+        for (size_t c = 0; c < nc; ++c) {
+            float v = px[p * nc + c];
+            ASSERT_TRUE(std::isfinite(v) && v >= 0) << names[c] << " at " << p;
+        }
+        float sum = px[p * nc + dR] + px[p * nc + cR] + px[p * nc + iR];
+        ASSERT_NEAR(px[p * nc + R], sum, 1e-4f * (1 + sum));
+        mean += px[p * nc + R];
+    }
+    mean /= double(w) * h;
+    // Floor radiance under the light is ~0.4 (scene comment); the mean must be of that
+    // order, not black and not blown out.
+    EXPECT_GT(mean, 0.05);
+    EXPECT_LT(mean, 5.0);
+}
+
+TEST(Cli, SameImageWhateverTheThreadCount) {
+    fs::path d = fresh_dir("threads");
+    for (int t : {1, 2}) {
+        CliRun r = run(fmt::format("render scenes/cornell.yaml --mode conventional {} "
+                                "--threads {} -o {}",
+                                kSmall, t, (d / fmt::format("t{}.exr", t)).string()));
+        ASSERT_EQ(r.status, 0) << r.err;
+    }
+    std::vector<std::string> n1, n2;
+    int w, h;
+    std::vector<float> a = read_exr(d / "t1.exr", n1, w, h);
+    std::vector<float> b = read_exr(d / "t2.exr", n2, w, h);
+    ASSERT_EQ(a.size(), b.size());
+    EXPECT_TRUE(a == b) << "images differ between --threads 1 and --threads 2";
+    // And a different seed gives a different image (the seed is really used).
+    CliRun r = run(fmt::format("render scenes/cornell.yaml --mode conventional {} --seed 7 "
+                            "-o {}",
+                            kSmall, (d / "s7.exr").string()));
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_FALSE(read_exr(d / "s7.exr", n1, w, h) == a);
+}
+
+TEST(Cli, BadSceneIsOneErrorLineAndWritesNothing) {
+    fs::path d = fresh_dir("bad");
+    std::ofstream(d / "bad.yaml") << "image: {width: 10, height: 10}\n"
+                                     "shapes:\n"
+                                     "  - {type: sphere, center: [0,0,0], radius: -1, "
+                                     "material: nope}\n";
+    CliRun r = run(fmt::format("render {} -o {}", (d / "bad.yaml").string(),
+                            (d / "out.exr").string()));
+    EXPECT_NE(r.status, 0);
+    EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
+    EXPECT_NE(r.err.find("bad.yaml:3:"), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_EQ(std::distance(fs::directory_iterator(d), fs::directory_iterator()), 1);
+}
+
+TEST(Cli, BadOverrideAndUnwritableOutput) {
+    fs::path d = fresh_dir("unwritable");
+    CliRun r = run("render scenes/cornell.yaml --set image.widht=3 -o " +
+                (d / "x.exr").string());
+    EXPECT_NE(r.status, 0);
+    EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
+    r = run("render scenes/cornell.yaml -o " + (d / "no/such/dir/x.exr").string());
+    EXPECT_NE(r.status, 0);
+    EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
+    EXPECT_TRUE(fs::is_empty(d));
+    r = run("render scenes/no_such_scene.yaml");
+    EXPECT_NE(r.status, 0);
+    EXPECT_NE(r.err.find("no_such_scene.yaml"), std::string::npos) << r.err;
+}
+
+TEST(Cli, InfoPrintsSceneAndDevice) {
+    CliRun r = run("info scenes/cornell.yaml");
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_NE(r.out.find("3 spheres"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("1 area"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("Portable Computing Language"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("\"light_samples\": 64"), std::string::npos) << r.out;
+}
+
+}  // namespace
