@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <vector>
 
@@ -18,8 +19,15 @@ struct EstimateSettings {
     float cone_k = 1.1f;
 };
 
+// One photon an estimate uses: its index into PhotonMap::photons() and its squared
+// distance from the query point.
+struct PhotonNeighbor {
+    uint32_t index;
+    float dist2;
+};
+
 class PhotonMap {
-public:
+  public:
     PhotonMap();  // empty: every estimate is zero
     explicit PhotonMap(std::vector<abi::Photon> photons);
     ~PhotonMap();
@@ -33,13 +41,16 @@ public:
     // max radius when fewer than k are found). Multiply by albedo / pi for radiance.
     // Thread-safe.
     Vec3 irradiance(Vec3 x, Vec3 n, const EstimateSettings& settings) const;
+    // The photons irradiance() sums at (x, n), in no particular order (tests, viewer).
+    std::vector<PhotonNeighbor> gather(Vec3 x, Vec3 n,
+                                       const EstimateSettings& settings) const;
 
     size_t size() const;
     const std::vector<abi::Photon>& photons() const;
     // Bytes held: photon records plus the kd-tree's index and nodes.
     size_t memory_bytes() const;
 
-private:
+  private:
     struct Impl;
     std::unique_ptr<Impl> impl_;
 };

@@ -108,8 +108,8 @@ APM_INLINE uint Oct_Encode(float3 n) {
         px = qx;
         py = qy;
     }
-    uint ux = (uint)clamp(rint((px * 0.5f + 0.5f) * 65535.0f), 0.0f, 65535.0f);
-    uint uy = (uint)clamp(rint((py * 0.5f + 0.5f) * 65535.0f), 0.0f, 65535.0f);
+    uint ux = (uint)clamp(round((px * 0.5f + 0.5f) * 65535.0f), 0.0f, 65535.0f);
+    uint uy = (uint)clamp(round((py * 0.5f + 0.5f) * 65535.0f), 0.0f, 65535.0f);
     return ux | (uy << 16);
 }
 

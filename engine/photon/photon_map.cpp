@@ -1,0 +1,239 @@
+// The photon kd-tree (nanoflann over the photon records the map owns) and Jensen's
+// k-nearest irradiance estimate with the normal check and the cone filter.
+#include "engine/photon/photon_map.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <nanoflann.hpp>
+#include <stdexcept>
+
+namespace apm {
+
+namespace {
+
+constexpr float kPi = 3.14159265358979323846f;
+
+// ---- nanoflann dataset adaptor (as nanoflann's examples/utils.h) ----
+// Points are read straight from the records: no copy of the positions.
+struct PhotonCloud {
+    const std::vector<abi::Photon>* photons = nullptr;
+
+    size_t kdtree_get_point_count() const { return photons->size(); }
+    float kdtree_get_pt(uint32_t idx, int dim) const {
+        const abi::Float3& p = (*photons)[idx].position;
+        return dim == 0 ? p.x : (dim == 1 ? p.y : p.z);
+    }
+    template <class BBox>
+    bool kdtree_get_bbox(BBox&) const {
+        return false;  // let nanoflann compute it
+    }
+};
+
+// uint32_t indices: the index array costs 4 bytes per photon instead of 8.
+using Metric = nanoflann::L2_Simple_Adaptor<float, PhotonCloud, float, uint32_t>;
+using Tree = nanoflann::KDTreeSingleIndexAdaptor<Metric, PhotonCloud, 3, uint32_t>;
+
+// Leaf size 16: the node pool (32-byte nodes) costs ~6 bytes per photon instead of ~9
+// with nanoflann's default 10, at the same query rate for k = 50-100 (measured on 1M
+// photons on the faces of a box, scanline queries).
+constexpr size_t kLeafMaxSize = 16;
+
+// sgn with sgn(0) = +1, as the kernels' octahedral mapping uses.
+inline float sign_not_zero(float v) { return v >= 0.0f ? 1.0f : -1.0f; }
+
+// Undecoded direction of an octahedral code: the direction of decode_oct(code),
+// not normalised (its length is in [1/sqrt(3), 1]).
+inline Vec3 decode_oct_unnormalized(uint32_t code) {
+    float px = static_cast<float>(code & 0xffffu) / 65535.0f * 2.0f - 1.0f;
+    float py = static_cast<float>(code >> 16) / 65535.0f * 2.0f - 1.0f;
+    float z = 1.0f - std::fabs(px) - std::fabs(py);
+    if (z < 0.0f) {
+        float fx = (1.0f - std::fabs(py)) * sign_not_zero(px);
+        float fy = (1.0f - std::fabs(px)) * sign_not_zero(py);
+        px = fx;
+        py = fy;
+    }
+    return {px, py, z};
+}
+
+// dot(normalize(v), n) > 0.5 without the square root: dot > 0 and dot^2 > |v|^2 / 4
+// (n is a unit vector).
+inline bool normal_agrees(uint32_t code, Vec3 n) {
+    Vec3 v = decode_oct_unnormalized(code);
+    float d = dot(v, n);
+    return d > 0.0f && d * d > 0.25f * dot(v, v);
+}
+
+// ---- Result set ----
+// The k nearest photons within the radius cap whose stored normal agrees with the
+// query normal, in nanoflann's result-set style. A max-heap on the squared distance:
+// worstDist() is the cap until k are held, then the k-th distance, so the search
+// never visits beyond the cap and shrinks as closer photons arrive. Photons whose
+// normal disagrees are dropped in addPoint and do not count towards k.
+class AgreeingKnnResult {
+  public:
+    using DistanceType = float;
+    using IndexType = uint32_t;
+
+    AgreeingKnnResult(size_t k, float radius2, const abi::Photon* photons, Vec3 n,
+                      std::vector<PhotonNeighbor>& heap)
+        : k_(k), radius2_(radius2), photons_(photons), n_(n), heap_(heap) {
+        init();
+    }
+
+    void init() {
+        heap_.clear();
+        heap_.reserve(k_);
+    }
+    size_t size() const { return heap_.size(); }
+    bool full() const { return heap_.size() == k_; }
+
+    bool addPoint(float dist2, uint32_t index) {
+        // nanoflann only offers points with dist2 < worstDist() as read at the start
+        // of the leaf, so a full heap still needs the comparison.
+        if (full() && !(dist2 < heap_.front().dist2)) return true;
+        if (!normal_agrees(photons_[index].normal_oct, n_)) return true;
+        if (full()) {
+            std::pop_heap(heap_.begin(), heap_.end(), farther);
+            heap_.back() = {index, dist2};
+        } else {
+            heap_.push_back({index, dist2});
+        }
+        std::push_heap(heap_.begin(), heap_.end(), farther);
+        return true;  // keep searching
+    }
+
+    float worstDist() const { return full() ? heap_.front().dist2 : radius2_; }
+
+  private:
+    static bool farther(const PhotonNeighbor& a, const PhotonNeighbor& b) {
+        return a.dist2 < b.dist2;  // max-heap: the farthest on top
+    }
+
+    size_t k_;
+    float radius2_;
+    const abi::Photon* photons_;
+    Vec3 n_;
+    std::vector<PhotonNeighbor>& heap_;
+};
+
+}  // namespace
+
+struct PhotonMap::Impl {
+    std::vector<abi::Photon> photons;
+    PhotonCloud cloud;
+    std::unique_ptr<Tree> tree;
+    size_t tree_bytes = 0;  // index array + node pool, measured after the build
+
+    explicit Impl(std::vector<abi::Photon> p) : photons(std::move(p)) {
+        if (photons.size() > std::numeric_limits<uint32_t>::max())
+            throw std::length_error("photon map: more than 2^32 - 1 photons");
+        photons.shrink_to_fit();  // memory_bytes() counts what is held
+        cloud.photons = &photons;
+        if (photons.empty()) return;
+        // The constructor builds the tree (nanoflann 1.4.3).
+        tree = std::make_unique<Tree>(
+            3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(kLeafMaxSize));
+        tree_bytes = tree->usedMemory(*tree);
+    }
+
+    // Fills `heap` with the photons an estimate at (x, n) uses; returns false (and an
+    // empty heap) when there is nothing to search.
+    bool search(Vec3 x, Vec3 n, const EstimateSettings& s,
+                std::vector<PhotonNeighbor>& heap) const {
+        heap.clear();
+        if (!tree || s.k <= 0 || !(s.max_radius > 0.0f)) return false;
+        const float radius2 = s.max_radius * s.max_radius;
+        AgreeingKnnResult result(static_cast<size_t>(s.k), radius2, photons.data(), n,
+                                 heap);
+        const float query[3] = {x.x, x.y, x.z};
+        tree->findNeighbors(result, query, nanoflann::SearchParams());
+        return true;
+    }
+};
+
+PhotonMap::PhotonMap() = default;
+PhotonMap::PhotonMap(std::vector<abi::Photon> photons)
+    : impl_(std::make_unique<Impl>(std::move(photons))) {}
+PhotonMap::~PhotonMap() = default;
+PhotonMap::PhotonMap(PhotonMap&&) noexcept = default;
+PhotonMap& PhotonMap::operator=(PhotonMap&&) noexcept = default;
+
+std::vector<PhotonNeighbor> PhotonMap::gather(Vec3 x, Vec3 n,
+                                              const EstimateSettings& settings) const {
+    std::vector<PhotonNeighbor> found;
+    if (impl_) impl_->search(x, n, settings, found);
+    return found;
+}
+
+Vec3 PhotonMap::irradiance(Vec3 x, Vec3 n, const EstimateSettings& settings) const {
+    if (!impl_) return Vec3(0.0f);
+    // Per-thread scratch: no allocation per query, no state shared between threads.
+    thread_local std::vector<PhotonNeighbor> found;
+    if (!impl_->search(x, n, settings, found) || found.empty()) return Vec3(0.0f);
+
+    const float max_r2 = settings.max_radius * settings.max_radius;
+    // r: the k-th (farthest) photon's distance when k were found, else the cap. The
+    // heap's top is the farthest. Floor it so k photons at the query point itself
+    // give a large finite value, not inf.
+    float r2 =
+        found.size() == static_cast<size_t>(settings.k) ? found.front().dist2 : max_r2;
+    r2 = std::max(r2, 1e-12f * max_r2);
+
+    const std::vector<abi::Photon>& ph = impl_->photons;
+    Vec3 sum(0.0f);
+    if (settings.filter == PhotonFilter::Cone) {
+        // Jensen's cone filter (Realistic Image Synthesis Using Photon Mapping, 2001,
+        // "Filtering"): w_p = 1 - d_p / (k r), normalised by
+        // (1 - 2 / (3 k)) so that a uniform density is estimated without bias.
+        const float ck = settings.cone_k;
+        const float inv_kr = 1.0f / (ck * std::sqrt(r2));
+        for (const PhotonNeighbor& f : found) {
+            const abi::Float3& p = ph[f.index].power;
+            float w = 1.0f - std::sqrt(f.dist2) * inv_kr;
+            sum = sum + Vec3(p.x, p.y, p.z) * w;
+        }
+        return sum / ((1.0f - 2.0f / (3.0f * ck)) * kPi * r2);
+    }
+    for (const PhotonNeighbor& f : found) {
+        const abi::Float3& p = ph[f.index].power;
+        sum = sum + Vec3(p.x, p.y, p.z);
+    }
+    return sum / (kPi * r2);
+}
+
+size_t PhotonMap::size() const { return impl_ ? impl_->photons.size() : 0; }
+
+const std::vector<abi::Photon>& PhotonMap::photons() const {
+    static const std::vector<abi::Photon> empty;
+    return impl_ ? impl_->photons : empty;
+}
+
+size_t PhotonMap::memory_bytes() const {
+    if (!impl_) return 0;
+    return impl_->photons.capacity() * sizeof(abi::Photon) + impl_->tree_bytes;
+}
+
+// ---- Octahedral normal encoding (identical mapping in the kernels) ----
+
+uint32_t encode_oct(Vec3 n) {
+    float s = std::fabs(n.x) + std::fabs(n.y) + std::fabs(n.z);
+    if (!(s > 0.0f)) n = Vec3(0, 0, 1), s = 1.0f;  // degenerate input: +z
+    float px = n.x / s, py = n.y / s;
+    if (n.z < 0.0f) {
+        float fx = (1.0f - std::fabs(py)) * sign_not_zero(px);
+        float fy = (1.0f - std::fabs(px)) * sign_not_zero(py);
+        px = fx;
+        py = fy;
+    }
+    auto quantize = [](float v) {
+        float q = std::round((v * 0.5f + 0.5f) * 65535.0f);
+        return static_cast<uint32_t>(std::clamp(q, 0.0f, 65535.0f));
+    };
+    return quantize(px) | (quantize(py) << 16);
+}
+
+Vec3 decode_oct(uint32_t code) { return normalize(decode_oct_unnormalized(code)); }
+
+}  // namespace apm

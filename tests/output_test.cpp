@@ -1,0 +1,410 @@
+// Output files: EXR layers read back with OIIO, PNG tone mapping against an
+// independent sRGB computation, atomic writes, the JSON and photon dump formats.
+#include <OpenImageIO/imageio.h>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <set>
+#include <sstream>
+
+#include "engine/output/writers.h"
+
+namespace apm {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A fresh folder per test, removed afterwards.
+class TempDir {
+  public:
+    TempDir() {
+        const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+        path_ = fs::temp_directory_path() /
+                ("apm_output_test_" + std::to_string(::getpid()) + "_" + info->name());
+        fs::remove_all(path_);
+        fs::create_directories(path_);
+    }
+    ~TempDir() { fs::remove_all(path_); }
+    std::string file(const std::string& name) const { return (path_ / name).string(); }
+    // Every entry of the folder (to prove that no temporary was left behind).
+    std::set<std::string> entries() const {
+        std::set<std::string> out;
+        for (const auto& e : fs::directory_iterator(path_))
+            out.insert(e.path().filename());
+        return out;
+    }
+
+  private:
+    fs::path path_;
+};
+
+std::string slurp(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+}
+
+Frame random_frame(int w, int h, uint32_t seed) {
+    Frame f;
+    f.resize(w, h);
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> u(-10.0f, 10.0f);
+    for (std::vector<float>* v :
+         {&f.beauty, &f.direct, &f.caustic, &f.indirect, &f.refine_aa, &f.refine_shade,
+          &f.refine_shadow, &f.refine_highlight, &f.photon_density})
+        for (float& x : *v) x = u(rng);
+    // Values a half-float or lossy path would change.
+    f.beauty[0] = 1e-30f;
+    f.beauty[1] = 123456.789f;
+    f.beauty[2] = 0.1f;
+    f.photon_density[0] = 3.0e38f;
+    return f;
+}
+
+// ---- Frame and paths ----
+
+TEST(Frame, ResizeAllocatesZeroedLayers) {
+    Frame f = random_frame(3, 2, 1);
+    f.resize(4, 5);
+    EXPECT_EQ(f.width, 4);
+    EXPECT_EQ(f.height, 5);
+    for (const std::vector<float>* v : {&f.beauty, &f.direct, &f.caustic, &f.indirect}) {
+        ASSERT_EQ(v->size(), 60u);
+        for (float x : *v) EXPECT_EQ(x, 0.0f);
+    }
+    for (const std::vector<float>* v : {&f.refine_aa, &f.refine_shade, &f.refine_shadow,
+                                        &f.refine_highlight, &f.photon_density}) {
+        ASSERT_EQ(v->size(), 20u);
+        for (float x : *v) EXPECT_EQ(x, 0.0f);
+    }
+}
+
+TEST(OutputPaths, FromExr) {
+    OutputPaths p = OutputPaths::from_exr("out/x.exr");
+    EXPECT_EQ(p.exr, "out/x.exr");
+    EXPECT_EQ(p.png, "out/x.png");
+    EXPECT_EQ(p.stats, "out/x.stats.json");
+    EXPECT_EQ(p.photons, "out/x.photons");
+    OutputPaths q = OutputPaths::from_exr("out/render.v2");
+    EXPECT_EQ(q.exr, "out/render.v2.exr");
+    EXPECT_EQ(q.png, "out/render.v2.png");
+    EXPECT_EQ(q.stats, "out/render.v2.stats.json");
+    EXPECT_EQ(q.photons, "out/render.v2.photons");
+}
+
+// ---- EXR ----
+
+TEST(WriteExr, RoundTripChannelsBitExact) {
+    TempDir dir;
+    const std::string path = dir.file("x.exr");
+    const Frame f = random_frame(7, 5, 42);
+    write_exr(path, f);
+    EXPECT_EQ(dir.entries(), std::set<std::string>{"x.exr"});
+
+    auto in = OIIO::ImageInput::open(path);
+    ASSERT_TRUE(in) << OIIO::geterror();
+    const OIIO::ImageSpec& spec = in->spec();
+    EXPECT_EQ(spec.width, 7);
+    EXPECT_EQ(spec.height, 5);
+    const std::vector<std::string> want = {"R",
+                                           "G",
+                                           "B",
+                                           "direct.R",
+                                           "direct.G",
+                                           "direct.B",
+                                           "caustic.R",
+                                           "caustic.G",
+                                           "caustic.B",
+                                           "indirect.R",
+                                           "indirect.G",
+                                           "indirect.B",
+                                           "refine.aa",
+                                           "refine.shade",
+                                           "refine.shadow",
+                                           "refine.highlight",
+                                           "photons.density"};
+    ASSERT_EQ(spec.nchannels, int(want.size()));
+    // OpenEXR stores a part's channels sorted by name whatever order they were written
+    // in, and OIIO lists them beauty first, then layer by layer (R, G, B within a
+    // layer): this is the order every reader sees (docs/OUTPUTS.md).
+    const std::vector<std::string> read_order = {"R",
+                                                 "G",
+                                                 "B",
+                                                 "caustic.R",
+                                                 "caustic.G",
+                                                 "caustic.B",
+                                                 "direct.R",
+                                                 "direct.G",
+                                                 "direct.B",
+                                                 "indirect.R",
+                                                 "indirect.G",
+                                                 "indirect.B",
+                                                 "photons.density",
+                                                 "refine.aa",
+                                                 "refine.highlight",
+                                                 "refine.shade",
+                                                 "refine.shadow"};
+    EXPECT_EQ(spec.channelnames, read_order);
+    EXPECT_EQ(std::set<std::string>(spec.channelnames.begin(), spec.channelnames.end()),
+              std::set<std::string>(want.begin(), want.end()));
+    for (int c = 0; c < spec.nchannels; ++c)
+        EXPECT_EQ(spec.channelformat(c), OIIO::TypeDesc::FLOAT) << spec.channelnames[c];
+
+    std::vector<float> px(size_t(7) * 5 * spec.nchannels);
+    ASSERT_TRUE(in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, px.data()))
+        << in->geterror();
+    in->close();
+
+    auto layer_value = [&](const std::string& name, size_t i) -> float {
+        auto rgb = [&](const std::vector<float>& v, char c) {
+            return v[3 * i + (c == 'R' ? 0 : c == 'G' ? 1 : 2)];
+        };
+        if (name.size() == 1) return rgb(f.beauty, name[0]);
+        std::string layer = name.substr(0, name.find('.'));
+        char c = name.back();
+        if (layer == "direct") return rgb(f.direct, c);
+        if (layer == "caustic") return rgb(f.caustic, c);
+        if (layer == "indirect") return rgb(f.indirect, c);
+        if (name == "refine.aa") return f.refine_aa[i];
+        if (name == "refine.shade") return f.refine_shade[i];
+        if (name == "refine.shadow") return f.refine_shadow[i];
+        if (name == "refine.highlight") return f.refine_highlight[i];
+        if (name == "photons.density") return f.photon_density[i];
+        ADD_FAILURE() << "unexpected channel " << name;
+        return 0;
+    };
+    int mismatches = 0;
+    for (size_t i = 0; i < size_t(7) * 5; ++i)
+        for (int c = 0; c < spec.nchannels; ++c) {
+            float got = px[i * spec.nchannels + c];
+            float expect = layer_value(spec.channelnames[c], i);
+            if (std::memcmp(&got, &expect, sizeof(float)) != 0 && ++mismatches < 10)
+                ADD_FAILURE() << spec.channelnames[c] << " pixel " << i << ": " << got
+                              << " != " << expect;
+        }
+    EXPECT_EQ(mismatches, 0);
+}
+
+TEST(WriteExr, BadFrameLeavesExistingFileUntouched) {
+    TempDir dir;
+    const std::string path = dir.file("x.exr");
+    { std::ofstream(path) << "previous"; }
+    Frame f = random_frame(4, 4, 3);
+    f.caustic.pop_back();  // a layer of the wrong size
+    EXPECT_THROW(write_exr(path, f), OutputError);
+    EXPECT_EQ(slurp(path), "previous");
+    EXPECT_EQ(dir.entries(), std::set<std::string>{"x.exr"});
+}
+
+// ---- PNG ----
+
+// sRGB 8-bit code of a linear value, computed independently (double precision).
+int srgb8(double linear, double exposure) {
+    double v = std::min(1.0, std::max(0.0, linear * std::pow(2.0, exposure)));
+    double s = v <= 0.0031308 ? 12.92 * v : 1.055 * std::pow(v, 1.0 / 2.4) - 0.055;
+    return int(std::floor(s * 255.0 + 0.5));
+}
+
+TEST(WritePng, ToneMappingMatchesSrgb) {
+    TempDir dir;
+    const std::vector<float> values = {0.0f, 0.002f, 0.5f, 1.0f, 2.0f};
+    Frame f;
+    f.resize(int(values.size()), 2);
+    for (size_t i = 0; i < values.size(); ++i)
+        for (int row = 0; row < 2; ++row) {
+            // Distinct channels (and rows) so that an order mix-up shows.
+            size_t p = 3 * (row * values.size() + i);
+            f.beauty[p + 0] = values[i];
+            f.beauty[p + 1] = row == 0 ? values[i] * 0.25f : 0.0f;
+            f.beauty[p + 2] = row == 0 ? 0.0f : values[i] * 0.5f;
+        }
+    for (float exposure : {0.0f, 1.0f}) {
+        const std::string path = dir.file("p.png");
+        write_png_preview(path, f, exposure);
+        auto in = OIIO::ImageInput::open(path);
+        ASSERT_TRUE(in) << OIIO::geterror();
+        ASSERT_EQ(in->spec().nchannels, 3);
+        ASSERT_EQ(in->spec().width, f.width);
+        ASSERT_EQ(in->spec().height, f.height);
+        std::vector<uint8_t> px(f.beauty.size());
+        ASSERT_TRUE(in->read_image(0, 0, 0, 3, OIIO::TypeDesc::UINT8, px.data()));
+        for (size_t k = 0; k < px.size(); ++k)
+            EXPECT_EQ(int(px[k]), srgb8(f.beauty[k], exposure))
+                << "value " << f.beauty[k] << " exposure " << exposure;
+    }
+    // Spot checks that pin the independent formula itself.
+    EXPECT_EQ(srgb8(0.002, 0), 7);  // linear segment: 12.92 * 0.002 * 255 = 6.59
+    EXPECT_EQ(srgb8(0.5, 0), 188);  // 187.52
+    EXPECT_EQ(srgb8(0.5, 1), 255);
+    EXPECT_EQ(srgb8(0.002, 1), 13);  // 0.004 is past the linear segment: 12.94
+    EXPECT_EQ(dir.entries(), std::set<std::string>{"p.png"});
+}
+
+// ---- Atomic writes ----
+
+TEST(AtomicFile, UncommittedLeavesNothing) {
+    TempDir dir;
+    const std::string path = dir.file("a.bin");
+    std::string temp;
+    {
+        AtomicFile file(path);
+        temp = file.temp_path();
+        EXPECT_EQ(fs::path(temp).parent_path(), fs::path(path).parent_path());
+        std::ofstream(temp) << "half";
+        EXPECT_TRUE(fs::exists(temp));
+    }
+    EXPECT_FALSE(fs::exists(path));
+    EXPECT_FALSE(fs::exists(temp));
+    EXPECT_TRUE(dir.entries().empty());
+}
+
+TEST(AtomicFile, CommitReplacesDestination) {
+    TempDir dir;
+    const std::string path = dir.file("a.bin");
+    { std::ofstream(path) << "old"; }
+    {
+        AtomicFile file(path);
+        AtomicFile other(path);
+        EXPECT_NE(file.temp_path(), other.temp_path());  // unique temporaries
+        std::ofstream(file.temp_path()) << "new";
+        EXPECT_EQ(slurp(path), "old");  // untouched until commit
+        file.commit();
+    }
+    EXPECT_EQ(slurp(path), "new");
+    EXPECT_EQ(dir.entries(), std::set<std::string>{"a.bin"});
+}
+
+TEST(Writers, MissingFolderThrowsAndLeavesNothing) {
+    TempDir dir;
+    const std::string missing = dir.file("nope");
+    const Frame f = random_frame(2, 2, 9);
+    auto expect_fails = [&](const std::function<void()>& write, const std::string& path) {
+        try {
+            write();
+            ADD_FAILURE() << "no OutputError for " << path;
+        } catch (const OutputError& e) {
+            std::string msg = e.what();
+            EXPECT_NE(msg.find(path), std::string::npos) << msg;
+            EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+        }
+    };
+    const std::string exr = missing + "/x.exr", png = missing + "/x.png",
+                      json = missing + "/x.stats.json", dump = missing + "/x.photons";
+    expect_fails([&] { write_exr(exr, f); }, exr);
+    expect_fails([&] { write_png_preview(png, f, 0.0f); }, png);
+    expect_fails([&] { write_json(json, {{"a", 1}}); }, json);
+    expect_fails([&] { write_photon_dump(dump, {}, {}); }, dump);
+    EXPECT_FALSE(fs::exists(missing));
+    EXPECT_TRUE(dir.entries().empty());
+}
+
+TEST(CheckWritable, RejectsMissingFolderAndFileParent) {
+    TempDir dir;
+    EXPECT_THROW(check_writable(dir.file("nope/x.exr")), OutputError);
+    const std::string regular = dir.file("plain");
+    { std::ofstream(regular) << "x"; }
+    try {
+        check_writable(regular + "/x.exr");
+        ADD_FAILURE() << "a regular file accepted as a folder";
+    } catch (const OutputError& e) {
+        EXPECT_NE(std::string(e.what()).find("cannot write to " + regular),
+                  std::string::npos)
+            << e.what();
+    }
+    EXPECT_THROW(check_writable(dir.file("")), OutputError);  // the path is a folder
+    EXPECT_NO_THROW(check_writable(dir.file("ok.exr")));
+    EXPECT_EQ(dir.entries(), std::set<std::string>{"plain"});  // the probe is gone
+}
+
+// ---- JSON ----
+
+TEST(WriteJson, PrettyWithTrailingNewline) {
+    TempDir dir;
+    const std::string path = dir.file("s.stats.json");
+    nlohmann::json j = {{"mode", "adaptive"}, {"image", {{"width", 3}, {"height", 2}}}};
+    write_json(path, j);
+    EXPECT_EQ(slurp(path),
+              "{\n  \"image\": {\n    \"height\": 2,\n    \"width\": 3\n  },\n"
+              "  \"mode\": \"adaptive\"\n}\n");
+    EXPECT_EQ(nlohmann::json::parse(slurp(path)), j);
+}
+
+// ---- Photon dump ----
+
+std::vector<abi::Photon> random_photons(size_t n, uint32_t seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> u(-5.0f, 5.0f);
+    std::vector<abi::Photon> out(n);
+    for (abi::Photon& p : out) {
+        p.position = {u(rng), u(rng), u(rng)};
+        p.normal_oct = rng();
+        p.power = {u(rng), u(rng), u(rng)};
+        p.info = rng();
+    }
+    return out;
+}
+
+TEST(PhotonDump, RoundTrip) {
+    TempDir dir;
+    const std::string path = dir.file("x.photons");
+    for (auto [nc, ng] : {std::pair<size_t, size_t>{3, 1000}, {0, 5}, {0, 0}}) {
+        const auto caustic = random_photons(nc, 1), global = random_photons(ng, 2);
+        write_photon_dump(path, caustic, global);
+        const std::string bytes = slurp(path);
+        ASSERT_EQ(bytes.size(), 16 + 32 * (nc + ng));
+        EXPECT_EQ(bytes.substr(0, 8), "APMPHOT1");
+        // Counts little-endian at bytes 8 and 12.
+        auto u32 = [&](size_t at) {
+            return uint32_t(uint8_t(bytes[at])) | uint32_t(uint8_t(bytes[at + 1])) << 8 |
+                   uint32_t(uint8_t(bytes[at + 2])) << 16 |
+                   uint32_t(uint8_t(bytes[at + 3])) << 24;
+        };
+        EXPECT_EQ(u32(8), nc);
+        EXPECT_EQ(u32(12), ng);
+        std::vector<abi::Photon> c2, g2;
+        read_photon_dump(path, c2, g2);
+        ASSERT_EQ(c2.size(), nc);
+        ASSERT_EQ(g2.size(), ng);
+        EXPECT_EQ(std::memcmp(c2.data(), caustic.data(), nc * 32), 0);
+        EXPECT_EQ(std::memcmp(g2.data(), global.data(), ng * 32), 0);
+    }
+    EXPECT_EQ(dir.entries(), std::set<std::string>{"x.photons"});
+}
+
+TEST(PhotonDump, RejectsTruncatedExtendedAndBadMagic) {
+    TempDir dir;
+    const std::string good = dir.file("good.photons");
+    write_photon_dump(good, random_photons(4, 3), random_photons(6, 4));
+    const std::string bytes = slurp(good);
+    auto rejects = [&](const std::string& content, const char* what) {
+        const std::string path = dir.file("bad.photons");
+        std::ofstream(path, std::ios::binary) << content;
+        std::vector<abi::Photon> c = random_photons(1, 5), g;
+        const std::vector<abi::Photon> before = c;
+        EXPECT_THROW(read_photon_dump(path, c, g), OutputError) << what;
+        // The outputs are untouched on failure.
+        ASSERT_EQ(c.size(), 1u) << what;
+        EXPECT_EQ(std::memcmp(c.data(), before.data(), 32), 0) << what;
+    };
+    rejects(bytes.substr(0, bytes.size() - 1), "one byte short");
+    rejects(bytes.substr(0, bytes.size() - 32), "one record short");
+    rejects(bytes.substr(0, 12), "truncated header");
+    rejects("", "empty");
+    rejects(bytes + std::string(32, '\0'), "an extra record");
+    std::string magic = bytes;
+    magic[7] = '2';
+    rejects(magic, "bad magic");
+    std::vector<abi::Photon> c, g;
+    EXPECT_THROW(read_photon_dump(dir.file("absent.photons"), c, g), OutputError);
+    EXPECT_NO_THROW(read_photon_dump(good, c, g));
+    EXPECT_EQ(c.size() + g.size(), 10u);
+}
+
+}  // namespace
+}  // namespace apm
