@@ -7,14 +7,11 @@
 #include <random>
 
 #include "engine/accel/bvh_builder.h"
+#include "engine/accel/embree_scene.h"
 #include "engine/cl/device_scene.h"
 
 namespace apm {
 namespace {
-
-struct Geometry {
-    std::vector<abi::Prim> prims;
-};
 
 abi::Float3 f3(float x, float y, float z) { return {x, y, z}; }
 
@@ -45,52 +42,6 @@ std::vector<abi::Prim> random_prims(std::mt19937& rng) {
     for (int i = 0; i < 5000; ++i) prims.push_back(planar(APM_PRIM_TRIANGLE, 0.15f));
     return prims;
 }
-
-// Embree scene with one geometry per primitive so that geomID is our input index.
-struct EmbreeOracle {
-    RTCDevice device = rtcNewDevice(nullptr);
-    RTCScene scene = rtcNewScene(device);
-
-    explicit EmbreeOracle(const std::vector<abi::Prim>& prims) {
-        for (const auto& p : prims) {
-            RTCGeometry g;
-            if (p.type == APM_PRIM_SPHERE) {
-                g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_SPHERE_POINT);
-                auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(
-                    g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4, 16, 1));
-                v[0] = p.p0.x, v[1] = p.p0.y, v[2] = p.p0.z, v[3] = p.e1.x;
-            } else {
-                bool quad = p.type == APM_PRIM_QUAD;
-                g = rtcNewGeometry(device, quad ? RTC_GEOMETRY_TYPE_QUAD
-                                                : RTC_GEOMETRY_TYPE_TRIANGLE);
-                int nv = quad ? 4 : 3;
-                auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(
-                    g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 12, nv));
-                float c[4][3] = {{p.p0.x, p.p0.y, p.p0.z},
-                                 {p.p0.x + p.e1.x, p.p0.y + p.e1.y, p.p0.z + p.e1.z},
-                                 {p.p0.x + p.e1.x + p.e2.x, p.p0.y + p.e1.y + p.e2.y,
-                                  p.p0.z + p.e1.z + p.e2.z},
-                                 {p.p0.x + p.e2.x, p.p0.y + p.e2.y, p.p0.z + p.e2.z}};
-                int order[4] = {0, 1, 2, 3};
-                if (!quad) order[2] = 3;  // triangle v0, v0+e1, v0+e2
-                for (int i = 0; i < nv; ++i)
-                    for (int a = 0; a < 3; ++a) v[3 * i + a] = c[order[i]][a];
-                auto* idx = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
-                    g, RTC_BUFFER_TYPE_INDEX, 0, quad ? RTC_FORMAT_UINT4 : RTC_FORMAT_UINT3,
-                    quad ? 16 : 12, 1));
-                for (int i = 0; i < nv; ++i) idx[i] = i;
-            }
-            rtcCommitGeometry(g);
-            rtcAttachGeometry(scene, g);
-            rtcReleaseGeometry(g);
-        }
-        rtcCommitScene(scene);
-    }
-    ~EmbreeOracle() {
-        rtcReleaseScene(scene);
-        rtcReleaseDevice(device);
-    }
-};
 
 TEST(Traversal, MatchesEmbreeOnRandomRays) {
     std::mt19937 rng(7);
@@ -137,7 +88,7 @@ TEST(Traversal, MatchesEmbreeOnRandomRays) {
     read_back(cl, ibuf, id, n);
     read_back(cl, obuf, occ, n);
 
-    EmbreeOracle oracle(input);
+    EmbreeScene oracle(input);
     RTCIntersectContext ctx;
     int hits = 0, t_mismatch = 0, prim_mismatch = 0, occ_mismatch = 0;
     for (int i = 0; i < n; ++i) {
@@ -148,7 +99,7 @@ TEST(Traversal, MatchesEmbreeOnRandomRays) {
         rh.ray.mask = ~0u;
         rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
         rtcInitIntersectContext(&ctx);
-        rtcIntersect1(oracle.scene, &ctx, &rh);
+        rtcIntersect1(oracle.scene(), &ctx, &rh);
         bool embree_hit = rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
         bool ours_hit = id[i] >= 0;
         hits += embree_hit;
@@ -163,7 +114,7 @@ TEST(Traversal, MatchesEmbreeOnRandomRays) {
         RTCRay sr = rh.ray;
         sr.tfar = r[7];
         rtcInitIntersectContext(&ctx);
-        rtcOccluded1(oracle.scene, &ctx, &sr);
+        rtcOccluded1(oracle.scene(), &ctx, &sr);
         bool embree_occ = sr.tfar < 0;
         occ_mismatch += embree_occ != (occ[i] != 0);
     }

@@ -1,0 +1,3 @@
+# Benchmarks (never run by CTest): docs/PERFORMANCE.md says how to run each.
+add_executable(apm-bench-rays bench_rays.cpp)
+target_link_libraries(apm-bench-rays PRIVATE apm_render CLI11::CLI11 fmt::fmt)
