@@ -1,5 +1,7 @@
 # One GoogleTest binary per module (tests/<module>_test*.cpp), plus the pytest suite.
 find_package(GTest REQUIRED)
+# The tests' own PoCL kernel cache (STYLE.md: never a stale shared cache in CI).
+set(APM_POCL_CACHE ${CMAKE_BINARY_DIR}/pocl-cache)
 include(GoogleTest)
 
 function(apm_test module)
@@ -12,7 +14,8 @@ function(apm_test module)
         APM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
         APM_ENGINE_EXE="$<TARGET_FILE:apm-engine>")
     gtest_discover_tests(${module}_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-                         DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+                         DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900
+                         ENVIRONMENT "POCL_CACHE_DIR=${APM_POCL_CACHE}")
   endif()
 endfunction()
 
@@ -29,4 +32,4 @@ add_test(NAME pytest_kernels
          COMMAND ${APM_PYTHON} -m pytest -q ${PROJECT_SOURCE_DIR}/python/tests
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(pytest_kernels PROPERTIES TIMEOUT 1200
-    ENVIRONMENT "APM_ENGINE_EXE=$<TARGET_FILE:apm-engine>")
+    ENVIRONMENT "APM_ENGINE_EXE=$<TARGET_FILE:apm-engine>;POCL_CACHE_DIR=${APM_POCL_CACHE};PYOPENCL_NO_CACHE=1")

@@ -163,10 +163,12 @@ TEST(Cli, BadOverrideAndUnwritableOutput) {
                 (d / "x.exr").string());
     EXPECT_NE(r.status, 0);
     EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
-    r = run("render scenes/cornell.yaml -o " + (d / "no/such/dir/x.exr").string());
+    // A regular file where the output folder should be: the folder cannot exist.
+    std::ofstream(d / "file") << "x";
+    r = run("render scenes/cornell.yaml -o " + (d / "file/sub/x.exr").string());
     EXPECT_NE(r.status, 0);
     EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
-    EXPECT_TRUE(fs::is_empty(d));
+    EXPECT_EQ(std::distance(fs::directory_iterator(d), fs::directory_iterator()), 1);
     r = run("render scenes/no_such_scene.yaml");
     EXPECT_NE(r.status, 0);
     EXPECT_NE(r.err.find("no_such_scene.yaml"), std::string::npos) << r.err;

@@ -58,12 +58,13 @@ private:
 int cmd_render(const CommonArgs& a, std::string out, bool quiet, int threads) {
     apm::Scene scene = load(a);
     apm::OutputPaths paths = apm::OutputPaths::from_exr(out);
+    // Like `mkdir -p`: a missing output folder is created (before any work is done).
     std::filesystem::path dir = std::filesystem::path(paths.exr).parent_path();
-    if (!dir.empty() && !std::filesystem::exists(dir)) {
-        // The default out/ folder is created; a user's missing folder is an error.
-        if (dir == "out")
-            std::filesystem::create_directories(dir);
-    }
+    std::error_code ec;
+    if (!dir.empty() && !std::filesystem::is_directory(dir) &&
+        !std::filesystem::create_directories(dir, ec))
+        throw apm::OutputError(fmt::format("cannot create folder {}: {}", dir.string(),
+                                           ec ? ec.message() : "a file is in the way"));
     apm::check_writable(paths.exr);
     apm::ClContext cl;
     ProgressBar bar(!quiet && isatty(STDERR_FILENO));
