@@ -106,9 +106,12 @@ RenderResult render(const Scene& scene, ClContext& cl, const RenderOptions& opti
     long long eye_rays = 0, shadow_rays = 0;
     std::vector<char> shaded(total, 0);
     TileResult tr;
+    double kernel_s = 0;
     for (int first = 0; first < total; first += tile) {
         int count = std::min(tile, total - first);
+        auto tk = Clock::now();
         eye.run(first, count, tr);
+        kernel_s += since(tk);
         eye_rays += tr.eye_rays;
         shadow_rays += tr.shadow_rays;
         const int spp = tr.samples_per_pixel, mh = tr.max_hits;
@@ -148,6 +151,9 @@ RenderResult render(const Scene& scene, ClContext& cl, const RenderOptions& opti
         report(static_cast<double>(first + count) / total, "eye pass");
     }
     time["eye_pass"] = since(t);
+    // Of which: the eye and direct-light kernels; the rest is photon-map gathers.
+    time["eye_kernels"] = kernel_s;
+    time["gathers"] = time["eye_pass"].get<double>() - kernel_s;
 
     // ---- Decisions: in conventional mode every pixel is supersampled and every
     // shading point samples each area light m times ----
