@@ -13,22 +13,29 @@ typedef struct EyeBranch {
     int depth;
 } EyeBranch;
 
-// One work-item per sub-sample of the tile: sample = pixel_in_tile * n^2 + sub-sample.
+// One work-item per sub-sample of the tile. sample_pixel[s] is its pixel;
+// sample_sub[s] = sub-sample index | (side << 16): a supersampled pixel has side = n
+// and n x n stratified, jittered sub-samples; a pixel that is not has side = 1 and
+// one sample at its centre.
 __kernel void Eye_Trace(__global const BvhNode* nodes, __global const Prim* prims,
                         __global const Material* materials, __global const Camera* camera,
-                        EyeParams params, __global HitRecord* hits,
+                        EyeParams params, __global const int* sample_pixel,
+                        __global const int* sample_sub, __global HitRecord* hits,
                         __global int* hit_counts, __global float* emission,
                         __global volatile int* rays) {
     int sample = get_global_id(0);
-    int per_pixel = params.aa_n * params.aa_n;
-    if (sample >= params.num_pixels * per_pixel) return;
-    int pixel = params.first_pixel + sample / per_pixel;
-    int sub = sample % per_pixel;
+    if (sample >= params.num_samples) return;
+    int pixel = sample_pixel[sample];
+    int sub = sample_sub[sample] & 0xffff;
+    int side = sample_sub[sample] >> 16;
+    int per_pixel = side * side;
     Rng rng = Rng_Init(params.seed, (uint)pixel, (uint)sub);
     float px = (float)(pixel % camera->width), py = (float)(pixel / camera->width);
-    // Stratified sub-sample (sub % n, sub / n) of the pixel, jittered.
-    float x = px + ((float)(sub % params.aa_n) + Rng_Next(&rng)) / (float)params.aa_n;
-    float y = py + ((float)(sub / params.aa_n) + Rng_Next(&rng)) / (float)params.aa_n;
+    float x = px + 0.5f, y = py + 0.5f;
+    if (side > 1) {
+        x = px + ((float)(sub % side) + Rng_Next(&rng)) / (float)side;
+        y = py + ((float)(sub / side) + Rng_Next(&rng)) / (float)side;
+    }
 
     SceneRef s = {nodes, prims};
     EyeBranch stack[APM_EYE_STACK];

@@ -49,8 +49,7 @@ __kernel void Shade_Direct(__global const BvhNode* nodes, __global const Prim* p
                            __global const int* hit_counts, __global float* direct,
                            __global volatile int* rays) {
     int slot = get_global_id(0);
-    int per_pixel = params.aa_n * params.aa_n;
-    if (slot >= params.num_pixels * per_pixel * params.max_hits) return;
+    if (slot >= params.num_samples * params.max_hits) return;
     int sample = slot / params.max_hits;
     if (slot % params.max_hits >= hit_counts[sample]) return;
     HitRecord r = hits[slot];

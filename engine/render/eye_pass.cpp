@@ -21,13 +21,26 @@ EyePass::EyePass(ClContext& cl, const DeviceScene& scene, const Scene& s, float 
     params_.light_samples_y = s.sampling.light_samples / side;
 }
 
-void EyePass::run(int first_pixel, int num_pixels, TileResult& out) {
+void EyePass::run(int first_pixel, const std::vector<int>& side, TileResult& out) {
     abi::EyeParams p = params_;
+    const int num_pixels = static_cast<int>(side.size());
     p.first_pixel = first_pixel;
     p.num_pixels = num_pixels;
-    const size_t samples = static_cast<size_t>(num_pixels) * p.aa_n * p.aa_n;
+    out.sample_offset.assign(num_pixels + 1, 0);
+    std::vector<int> sample_pixel, sample_sub;
+    for (int i = 0; i < num_pixels; ++i) {
+        const int n = side[i] * side[i];
+        for (int s = 0; s < n; ++s) {
+            sample_pixel.push_back(first_pixel + i);
+            sample_sub.push_back(s | (side[i] << 16));
+        }
+        out.sample_offset[i + 1] = out.sample_offset[i] + n;
+    }
+    const size_t samples = sample_pixel.size();
+    p.num_samples = static_cast<int>(samples);
     const size_t slots = samples * p.max_hits;
     auto& ctx = cl_.context();
+    cl::Buffer pixel_buf = upload(cl_, sample_pixel), sub_buf = upload(cl_, sample_sub);
     cl::Buffer hits(ctx, CL_MEM_READ_WRITE, slots * sizeof(abi::HitRecord));
     cl::Buffer counts(ctx, CL_MEM_READ_WRITE, samples * sizeof(int));
     cl::Buffer emission(ctx, CL_MEM_WRITE_ONLY, samples * 3 * sizeof(float));
@@ -41,6 +54,8 @@ void EyePass::run(int first_pixel, int num_pixels, TileResult& out) {
     eye_.setArg(a++, scene_.materials);
     eye_.setArg(a++, scene_.camera);
     eye_.setArg(a++, p);
+    eye_.setArg(a++, pixel_buf);
+    eye_.setArg(a++, sub_buf);
     eye_.setArg(a++, hits);
     eye_.setArg(a++, counts);
     eye_.setArg(a++, emission);
@@ -66,7 +81,6 @@ void EyePass::run(int first_pixel, int num_pixels, TileResult& out) {
 
     out.first_pixel = first_pixel;
     out.num_pixels = num_pixels;
-    out.samples_per_pixel = p.aa_n * p.aa_n;
     out.max_hits = p.max_hits;
     read_back(cl_, hits, out.hits, slots);
     read_back(cl_, counts, out.hit_counts, samples);

@@ -12,7 +12,8 @@
 namespace apm {
 
 struct TileResult {
-    int first_pixel = 0, num_pixels = 0, samples_per_pixel = 0, max_hits = 0;
+    int first_pixel = 0, num_pixels = 0, max_hits = 0;
+    std::vector<int> sample_offset;    // pixel i's sub-samples: [offset[i], offset[i+1])
     std::vector<abi::HitRecord> hits;  // max_hits slots per sub-sample
     std::vector<int> hit_counts;       // valid slots per sub-sample
     std::vector<float> emission;       // RGB per sub-sample (weighted)
@@ -26,7 +27,8 @@ public:
 
     EyePass(ClContext& cl, const DeviceScene& scene, const Scene& settings,
             float ray_epsilon);
-    void run(int first_pixel, int num_pixels, TileResult& out);
+    // side[i] = n (n x n sub-samples) or 1 (the centre only) for pixel first_pixel + i.
+    void run(int first_pixel, const std::vector<int>& side, TileResult& out);
 
 private:
     ClContext& cl_;

@@ -110,18 +110,19 @@ RenderResult render(const Scene& scene, ClContext& cl, const RenderOptions& opti
     for (int first = 0; first < total; first += tile) {
         int count = std::min(tile, total - first);
         auto tk = Clock::now();
-        eye.run(first, count, tr);
+        std::vector<int> side(count, scene.sampling.aa);
+        eye.run(first, side, tr);
         kernel_s += since(tk);
         eye_rays += tr.eye_rays;
         shadow_rays += tr.shadow_rays;
-        const int spp = tr.samples_per_pixel, mh = tr.max_hits;
+        const int mh = tr.max_hits;
         // Gathers in image order (nanoflann is 1.5-3x faster than in random order).
         parallel_ranges(count, threads, [&](int b, int e) {
             for (int i = b; i < e; ++i) {
                 int pixel = first + i;
                 Vec3 direct, caustic, ind;
-                for (int s = 0; s < spp; ++s) {
-                    size_t sample = static_cast<size_t>(i) * spp + s;
+                for (int s = tr.sample_offset[i]; s < tr.sample_offset[i + 1]; ++s) {
+                    size_t sample = static_cast<size_t>(s);
                     direct = direct + Vec3(tr.emission[3 * sample], tr.emission[3 * sample + 1],
                                            tr.emission[3 * sample + 2]);
                     for (int h = 0; h < tr.hit_counts[sample]; ++h) {

@@ -137,7 +137,7 @@ typedef struct CausticTarget {
 typedef struct EyeParams {
     int first_pixel;   // tile start (row-major pixel index)
     int num_pixels;    // pixels in this tile
-    int aa_n;          // n: n x n stratified sub-samples per pixel
+    int aa_n;          // n: n x n stratified sub-samples for a supersampled pixel
     int max_hits;      // hit-record slots per sub-sample
     int max_specular_depth;
     float min_throughput;  // specular branches below this weight are dropped
@@ -146,7 +146,7 @@ typedef struct EyeParams {
     int num_lights;
     int light_samples_x;  // m = light_samples_x * light_samples_y stratified samples
     int light_samples_y;
-    int pad;
+    int num_samples;  // sub-samples in this tile (sum over its pixels)
 } EyeParams;
 
 // A diffuse or glossy shading point reached by an eye path.
@@ -155,7 +155,7 @@ typedef struct HitRecord {
     int material;
     Float3 normal;  // shading normal, facing the incoming ray
     int pixel;      // row-major pixel index
-    Float3 weight;  // path throughput times the sub-sample weight 1/n^2
+    Float3 weight;  // path throughput times the sub-sample weight (1/n^2 or 1)
     uint sample;    // sub-sample index within the pixel (for the light-sampling seed)
     Float3 wo;      // unit direction back along the incoming ray
     int pad;

@@ -1,0 +1,1144 @@
+// Scene files: YAML text -> --set overrides -> table-driven validation -> apm::Scene.
+//
+// The reference for users is docs/SCENE_FORMAT.md; keep it in step with the tables below.
+// Every accepted key is listed exactly once, in a Field table (one per section, material
+// type, shape type and light type). The same tables check the input, fill the structs of
+// scene.h, and write Scene::settings back, so adding a key (or a whole section such as a
+// future `adaptive:`) is one table row, or one table plus one row in sections().
+//
+// Everything is checked before anything expensive happens (mesh files are read last), and
+// every problem becomes a SceneError "FILE:LINE:COL: message", or "--set PATH=VALUE:
+// message" when the offending node came from a command-line override.
+
+#include <fmt/format.h>
+#include <tiny_obj_loader.h>
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <charconv>
+#include <climits>
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <map>
+#include <optional>
+#include <span>
+#include <sstream>
+#include <string_view>
+#include <system_error>
+#include <type_traits>
+#include <variant>
+
+#include "engine/scene/scene.h"
+
+namespace apm {
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+// ---------------------------------------------------------------------------
+// Enumerations: one name table per enum serves parsing, messages, settings and to_string.
+
+template <class E>
+struct Named {
+    std::string_view name;
+    E value;
+};
+
+constexpr Named<Mode> kModes[] = {{"adaptive", Mode::Adaptive},
+                                  {"conventional", Mode::Conventional}};
+constexpr Named<PhotonFilter> kFilters[] = {{"cone", PhotonFilter::Cone},
+                                            {"none", PhotonFilter::None}};
+constexpr Named<MaterialType> kMaterialTypes[] = {
+    {"diffuse", MaterialType::Diffuse},
+    {"mirror", MaterialType::Mirror},
+    {"dielectric", MaterialType::Dielectric},
+    {"phong", MaterialType::Phong}};
+
+template <class E>
+std::span<const Named<E>> names_of();
+template <>
+std::span<const Named<Mode>> names_of<Mode>() {
+    return kModes;
+}
+template <>
+std::span<const Named<PhotonFilter>> names_of<PhotonFilter>() {
+    return kFilters;
+}
+template <>
+std::span<const Named<MaterialType>> names_of<MaterialType>() {
+    return kMaterialTypes;
+}
+
+template <class E>
+std::string_view name_of(E value) {
+    for (const auto& n : names_of<E>())
+        if (n.value == value) return n.name;
+    return "?";
+}
+
+// "a, b or c", for "expected ..." messages.
+std::string one_of(const std::vector<std::string_view>& names) {
+    std::string s;
+    for (size_t i = 0; i < names.size(); ++i) {
+        if (i > 0) s += (i + 1 == names.size()) ? " or " : ", ";
+        s += names[i];
+    }
+    return s;
+}
+
+// The names of a table whose entries have a `name` (enum names, shape or light types).
+template <class Table>
+std::string type_list(const Table& table) {
+    std::vector<std::string_view> names;
+    for (const auto& entry : table) names.push_back(entry.name);
+    return one_of(names);
+}
+
+template <class E>
+std::string one_of_enum() {
+    return type_list(names_of<E>());
+}
+
+// ---------------------------------------------------------------------------
+// Field tables.
+
+// A constraint on a number (every component, for vectors), with its wording for messages.
+struct Rule {
+    bool (*ok)(double) = nullptr;  // null: any finite number
+    const char* text = "";
+};
+
+constexpr Rule kAny{};
+constexpr Rule kPositive{[](double v) { return v > 0; }, "> 0"};
+constexpr Rule kNonNegative{[](double v) { return v >= 0; }, ">= 0"};
+constexpr Rule kAtLeastOne{[](double v) { return v >= 1; }, ">= 1"};
+constexpr Rule kUnit{[](double v) { return v >= 0 && v <= 1; }, "in [0, 1]"};
+constexpr Rule kFov{[](double v) { return v > 0 && v < 180; }, "in (0, 180) degrees"};
+// Image sides: an upper bound keeps a typo (an extra 0) from becoming a huge allocation.
+constexpr Rule kImageSide{[](double v) { return v >= 1 && v <= 16384; }, "in [1, 16384]"};
+// The m light samples are stratified on a sqrt(m) x sqrt(m) grid.
+constexpr Rule kPerfectSquare{[](double v) {
+                                  auto r = std::llround(std::sqrt(v));
+                                  return v >= 1 && double(r * r) == v;
+                              },
+                              "a positive perfect square (1, 4, 9, 16, ...)"};
+
+template <class T>
+using Member = std::variant<int T::*, uint32_t T::*, float T::*, Vec3 T::*,
+                            std::string T::*, bool T::*, Mode T::*, PhotonFilter T::*>;
+
+// One key of one section. The value's YAML type follows from the member's C++ type:
+// int / uint32_t: integer; float: number; Vec3: [x, y, z] (or a scalar if broadcast);
+// std::string: scalar text; bool: true/false; enums: one of the enum's names.
+template <class T>
+struct Field {
+    const char* key;
+    Member<T> member;
+    Rule rule = kAny;
+    bool broadcast = false;  // Vec3: a scalar s stands for [s, s, s] (colours, scale)
+    bool required = false;
+};
+
+template <class T>
+using Fields = std::vector<Field<T>>;
+
+// Top level, image:, camera:, photons:, sampling:, output:.
+const Fields<Scene> kRootFields = {
+    {.key = "mode", .member = &Scene::mode},
+    {.key = "seed", .member = &Scene::seed},
+};
+const Fields<Scene> kImageFields = {
+    {.key = "width", .member = &Scene::width, .rule = kImageSide},
+    {.key = "height", .member = &Scene::height, .rule = kImageSide},
+};
+const Fields<Camera> kCameraFields = {
+    {.key = "position", .member = &Camera::position},
+    {.key = "look_at", .member = &Camera::look_at},
+    {.key = "up", .member = &Camera::up},
+    {.key = "fov", .member = &Camera::fov_deg, .rule = kFov},
+};
+const Fields<PhotonSettings> kPhotonFields = {
+    // 0 photons is allowed for either map: it switches that map off.
+    {.key = "caustic", .member = &PhotonSettings::caustic, .rule = kNonNegative},
+    {.key = "global", .member = &PhotonSettings::global, .rule = kNonNegative},
+    {.key = "k", .member = &PhotonSettings::k, .rule = kAtLeastOne},
+    {.key = "max_radius", .member = &PhotonSettings::max_radius, .rule = kPositive},
+    {.key = "filter", .member = &PhotonSettings::filter},
+    {.key = "cone_k", .member = &PhotonSettings::cone_k, .rule = kAtLeastOne},
+    {.key = "max_bounces", .member = &PhotonSettings::max_bounces, .rule = kAtLeastOne},
+};
+const Fields<SamplingSettings> kSamplingFields = {
+    {.key = "light_samples",
+     .member = &SamplingSettings::light_samples,
+     .rule = kPerfectSquare},
+    {.key = "aa", .member = &SamplingSettings::aa, .rule = kAtLeastOne},
+    {.key = "max_specular_depth",
+     .member = &SamplingSettings::max_specular_depth,
+     .rule = kNonNegative},
+    {.key = "min_throughput", .member = &SamplingSettings::min_throughput, .rule = kUnit},
+};
+const Fields<OutputSettings> kOutputFields = {
+    {.key = "exposure", .member = &OutputSettings::exposure},
+};
+
+// Materials, by type. Reflectances are limited to [0, 1] because photon tracing uses them
+// as Russian-roulette probabilities.
+const std::map<MaterialType, Fields<Material>> kMaterialFields = {
+    {MaterialType::Diffuse,
+     {{.key = "albedo", .member = &Material::albedo, .rule = kUnit, .broadcast = true}}},
+    {MaterialType::Mirror,
+     {{.key = "reflectance",
+       .member = &Material::reflectance,
+       .rule = kUnit,
+       .broadcast = true}}},
+    {MaterialType::Dielectric,
+     {{.key = "ior", .member = &Material::ior, .rule = kPositive},
+      {.key = "tint", .member = &Material::tint, .rule = kUnit, .broadcast = true}}},
+    {MaterialType::Phong,
+     {{.key = "kd", .member = &Material::kd, .rule = kUnit, .broadcast = true},
+      {.key = "ks", .member = &Material::ks, .rule = kUnit, .broadcast = true},
+      {.key = "exponent", .member = &Material::exponent, .rule = kPositive}}},
+};
+
+// Shapes and lights are read into one flat record each; the type's table says which of
+// its members that type accepts. Geometry keys are required: a shape without them is a
+// typo.
+struct ShapeSpec {
+    Vec3 center, corner, edge1, edge2, min, max, translate;
+    Vec3 scale{1.0f};
+    float radius = 1;
+    std::string material, name, file;
+};
+
+enum class ShapeKind { Sphere, Quad, Box, Mesh };
+
+struct ShapeType {
+    std::string_view name;
+    ShapeKind kind;
+    Fields<ShapeSpec> fields;
+};
+
+const Field<ShapeSpec> kShapeMaterial{
+    .key = "material", .member = &ShapeSpec::material, .required = true};
+const Field<ShapeSpec> kShapeName{.key = "name", .member = &ShapeSpec::name};
+
+const std::vector<ShapeType> kShapeTypes = {
+    {"sphere",
+     ShapeKind::Sphere,
+     {{.key = "center", .member = &ShapeSpec::center, .required = true},
+      {.key = "radius",
+       .member = &ShapeSpec::radius,
+       .rule = kPositive,
+       .required = true},
+      kShapeMaterial,
+      kShapeName}},
+    {"quad",
+     ShapeKind::Quad,
+     {{.key = "corner", .member = &ShapeSpec::corner, .required = true},
+      {.key = "edge1", .member = &ShapeSpec::edge1, .required = true},
+      {.key = "edge2", .member = &ShapeSpec::edge2, .required = true},
+      kShapeMaterial,
+      kShapeName}},
+    {"box",
+     ShapeKind::Box,
+     {{.key = "min", .member = &ShapeSpec::min, .required = true},
+      {.key = "max", .member = &ShapeSpec::max, .required = true},
+      kShapeMaterial,
+      kShapeName}},
+    {"mesh",
+     ShapeKind::Mesh,
+     {{.key = "file", .member = &ShapeSpec::file, .required = true},
+      {.key = "translate", .member = &ShapeSpec::translate},
+      // Positive only: a mirroring scale would silently flip the triangles' winding.
+      {.key = "scale", .member = &ShapeSpec::scale, .rule = kPositive, .broadcast = true},
+      kShapeMaterial,
+      kShapeName}},
+};
+
+struct LightSpec {
+    Vec3 corner, center, edge1, edge2, position;
+    Vec3 radiance{1.0f}, intensity{1.0f};
+};
+
+enum class LightKind { Area, Point };
+
+struct LightType {
+    std::string_view name;  // the `type:` value
+    std::string_view what;  // how messages name it
+    LightKind kind;
+    Fields<LightSpec> fields;
+};
+
+const std::vector<LightType> kLightTypes = {
+    {"area",
+     "area light",
+     LightKind::Area,
+     // corner and center are alternatives (exactly one): checked after reading.
+     {{.key = "corner", .member = &LightSpec::corner},
+      {.key = "center", .member = &LightSpec::center},
+      {.key = "edge1", .member = &LightSpec::edge1, .required = true},
+      {.key = "edge2", .member = &LightSpec::edge2, .required = true},
+      {.key = "radiance",
+       .member = &LightSpec::radiance,
+       .rule = kNonNegative,
+       .broadcast = true}}},
+    {"point",
+     "point light",
+     LightKind::Point,
+     {{.key = "position", .member = &LightSpec::position, .required = true},
+      {.key = "intensity",
+       .member = &LightSpec::intensity,
+       .rule = kNonNegative,
+       .broadcast = true}}},
+};
+
+// ---------------------------------------------------------------------------
+// Helpers.
+
+// Shortest text that reads back as the same float (fmt would print a double's digits).
+std::string fmt_float(float v) { return fmt::format("{}", v); }
+
+// Shortest decimal text of a float, read back as a double: settings JSON then shows 0.1,
+// not 0.10000000149011612.
+double float_to_json(float v) {
+    double d = 0;
+    std::string s = fmt::format("{}", v);
+    std::from_chars(s.data(), s.data() + s.size(), d);
+    return d;
+}
+
+json vec_to_json(Vec3 v) {
+    return json::array({float_to_json(v.x), float_to_json(v.y), float_to_json(v.z)});
+}
+
+std::string describe(const YAML::Node& n) {
+    switch (n.Type()) {
+        case YAML::NodeType::Null:
+            return "nothing";
+        case YAML::NodeType::Scalar:
+            return n.Tag() == "!" ? fmt::format("the string \"{}\"", n.Scalar())
+                                  : fmt::format("'{}'", n.Scalar());
+        case YAML::NodeType::Sequence:
+            return fmt::format("a list of {} {}", n.size(),
+                               n.size() == 1 ? "item" : "items");
+        case YAML::NodeType::Map:
+            return "a map";
+        default:
+            return "an undefined value";
+    }
+}
+
+// Whole-text number parsing, decimal only: yaml-cpp's own conversion reads "010" as octal
+// and accepts quoted strings, neither of which a scene file means.
+template <class T>
+bool parse_whole(std::string_view s, T& out) {
+    if (!s.empty() && s.front() == '+') s.remove_prefix(1);
+    if (s.empty()) return false;
+    auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), out);
+    return ec == std::errc() && end == s.data() + s.size();
+}
+
+// A quad or area light is degenerate when its edges are zero or (nearly) parallel.
+bool degenerate(Vec3 e1, Vec3 e2) {
+    float area = length(cross(e1, e2));
+    return !(area > 1e-6f * length(e1) * length(e2)) || !std::isfinite(area);
+}
+
+bool is_finite(Vec3 v) {
+    return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+}
+
+std::string trim(std::string_view s) {
+    auto b = s.find_first_not_of(" \t\r\n");
+    if (b == std::string_view::npos) return {};
+    auto e = s.find_last_not_of(" \t\r\n");
+    return std::string(s.substr(b, e - b + 1));
+}
+
+std::vector<std::string> split_path(const std::string& path) {
+    std::vector<std::string> parts;
+    size_t start = 0;
+    while (true) {
+        size_t dot = path.find('.', start);
+        parts.push_back(path.substr(start, dot - start));
+        if (dot == std::string::npos) break;
+        start = dot + 1;
+    }
+    return parts;
+}
+
+// How messages name the keys of a section ("photons.k") or of an entry ("radius of
+// sphere").
+struct Where {
+    std::string name;  // "" is the top level
+    bool section = true;
+    std::string label(std::string_view key) const {
+        if (name.empty()) return std::string(key);
+        return section ? fmt::format("{}.{}", name, key)
+                       : fmt::format("{} of {}", key, name);
+    }
+    std::string in() const { return name.empty() ? "at top level" : "in " + name; }
+};
+
+using Present = std::map<std::string, YAML::Node>;  // key -> its value node, as read
+
+// ---------------------------------------------------------------------------
+// Error reporting: where did a node come from?
+
+class Reporter {
+  public:
+    Reporter(std::string origin, const std::vector<Override>& overrides)
+        : origin_(std::move(origin)), overrides_(overrides) {}
+
+    // Remembers n (and everything below it, keys included) as coming from override i.
+    void adopt(const YAML::Node& n, size_t i) {
+        adopted_.emplace_back(n, i);
+        if (n.IsMap()) {
+            for (auto it = n.begin(); it != n.end(); ++it) {
+                adopt(it->first, i);
+                adopt(it->second, i);
+            }
+        } else if (n.IsSequence()) {
+            for (auto it = n.begin(); it != n.end(); ++it) adopt(*it, i);
+        }
+    }
+
+    [[noreturn]] void fail(const YAML::Node& at, const std::string& message) const {
+        for (const auto& [node, i] : adopted_)
+            if (node.is(at)) fail_override(i, message);
+        fail_mark(at.Mark(), message);
+    }
+
+    [[noreturn]] void fail_mark(const YAML::Mark& m, const std::string& message) const {
+        if (m.is_null() || m.line < 0)
+            throw SceneError(fmt::format("{}: {}", origin_, message));
+        throw SceneError(
+            fmt::format("{}:{}:{}: {}", origin_, m.line + 1, m.column + 1, message));
+    }
+
+    [[noreturn]] void fail_override(size_t i, const std::string& message) const {
+        throw SceneError(fmt::format("--set {}={}: {}", overrides_[i].path,
+                                     overrides_[i].value, message));
+    }
+
+  private:
+    std::string origin_;
+    const std::vector<Override>& overrides_;
+    std::vector<std::pair<YAML::Node, size_t>> adopted_;
+};
+
+// ---------------------------------------------------------------------------
+// Overrides: edits of the YAML tree, made before any validation.
+
+void apply_override(YAML::Node& root, const std::vector<Override>& overrides,
+                    size_t index, Reporter& rep) {
+    const Override& ov = overrides[index];
+    YAML::Node value;
+    try {
+        value = YAML::Load(ov.value);
+    } catch (const YAML::Exception& e) {
+        rep.fail_override(index, fmt::format("value is not valid YAML: {}", e.msg));
+    }
+    std::vector<std::string> parts = split_path(ov.path);
+    for (const auto& p : parts)
+        if (p.empty()) rep.fail_override(index, "empty key in the path");
+
+    if (root.IsNull()) root.reset(YAML::Node(YAML::NodeType::Map));
+    if (!root.IsMap())
+        rep.fail_override(index, "the scene file is not a map of sections");
+
+    // Node::reset() rebinds `cur`; plain assignment would overwrite the node it refers
+    // to.
+    YAML::Node cur = root;
+    std::string walked;  // the path so far, for messages
+    for (size_t i = 0; i < parts.size(); ++i) {
+        const std::string& key = parts[i];
+        const bool last = i + 1 == parts.size();
+        std::string here = walked.empty() ? "the top level" : fmt::format("'{}'", walked);
+        if (cur.IsSequence()) {
+            // Sequences are indexed by number only (a string key would turn yaml-cpp's
+            // sequence into a map).
+            size_t idx = 0;
+            if (!parse_whole(std::string_view(key), idx))
+                rep.fail_override(
+                    index, fmt::format("{} is a list: '{}' is not an index", here, key));
+            if (idx >= cur.size())
+                rep.fail_override(
+                    index,
+                    fmt::format("index {} is past the end of {} ({} {})", idx, here,
+                                cur.size(), cur.size() == 1 ? "entry" : "entries"));
+            if (last) {
+                cur[idx] = value;
+                rep.adopt(value, index);
+            } else {
+                YAML::Node next = cur[idx];
+                cur.reset(next);
+            }
+        } else if (cur.IsMap()) {
+            YAML::Node existing = cur[key];
+            const bool is_new = !existing.IsDefined();
+            YAML::Node next;
+            if (last) {
+                next = value;
+            } else if (is_new || existing.IsNull()) {
+                next = YAML::Node(YAML::NodeType::Map);  // missing intermediate map
+            } else {
+                next.reset(existing);
+            }
+            if (last || is_new || existing.IsNull()) {
+                cur[key] = next;
+                rep.adopt(next, index);
+                if (is_new) {  // the key node is new too: errors about it name this --set
+                    for (auto it = cur.begin(); it != cur.end(); ++it)
+                        if (it->first.IsScalar() && it->first.Scalar() == key) {
+                            rep.adopt(it->first, index);
+                            break;
+                        }
+                }
+            }
+            cur.reset(next);
+        } else {
+            rep.fail_override(index,
+                              fmt::format("{} is {}, not a map", here, describe(cur)));
+        }
+        walked += (walked.empty() ? "" : ".") + key;
+    }
+}
+
+// ---------------------------------------------------------------------------
+// The loader: reads the (overridden) tree into a Scene.
+
+class Loader {
+  public:
+    Loader(Reporter& rep, fs::path base_dir)
+        : rep_(rep), base_dir_(std::move(base_dir)) {}
+    Scene run(const YAML::Node& root);
+
+  private:
+    // One top-level key: how to read it and, for settings sections, how to write it back.
+    struct Section {
+        std::string key;
+        std::function<void(Loader&, const YAML::Node&)> read;
+        std::function<json(const Scene&)> settings;  // empty: not part of Scene::settings
+    };
+    static const std::vector<Section>& sections();
+    template <class T>
+    static Section struct_section(std::string key, const Fields<T>& fields,
+                                  T& (*target)(Scene&),
+                                  void (*check)(Loader&, const YAML::Node&,
+                                                const Present&, const T&) = nullptr);
+    static Section value_section(const Field<Scene>& field);
+
+    // Scalars and vectors.
+    [[noreturn]] void fail(const YAML::Node& at, const std::string& m) const {
+        rep_.fail(at, m);
+    }
+    double number(const YAML::Node& n, const std::string& label, Rule rule) const;
+    long long integer(const YAML::Node& n, const std::string& label, Rule rule,
+                      long long lo, long long hi) const;
+    Vec3 vec3(const YAML::Node& n, const std::string& label, Rule rule,
+              bool broadcast) const;
+    std::string text(const YAML::Node& n, const std::string& label) const;
+    template <class E>
+    E choice(const YAML::Node& n, const std::string& label) const;
+
+    template <class T>
+    void read_value(const Field<T>& f, const YAML::Node& v, const std::string& label,
+                    T& out) const;
+    template <class T>
+    Present read_fields(const YAML::Node& map, const Where& where,
+                        const Fields<T>& fields, T& out,
+                        std::string_view discriminator = {}) const;
+    template <class T>
+    static json write_fields(const Fields<T>& fields, const T& in);
+
+    // Collections.
+    void read_materials(const YAML::Node& n);
+    void read_shapes(const YAML::Node& n);
+    void read_lights(const YAML::Node& n);
+    std::optional<YAML::Node> find_key(const YAML::Node& map, std::string_view key) const;
+    template <class Table>
+    const auto& find_type(const YAML::Node& t, std::string_view what,
+                          const Table& types) const;
+    int material_index(const YAML::Node& ref) const;
+    void load_meshes();
+    static void check_camera(Loader& l, const YAML::Node& node, const Present& p,
+                             const Camera& c);
+
+    Reporter& rep_;
+    fs::path base_dir_;
+    Scene scene_;
+    std::vector<std::pair<std::string, YAML::Node>> material_names_;  // file order
+
+    struct PendingMesh {
+        std::string file;
+        YAML::Node file_node;  // for messages
+        Vec3 translate, scale;
+        int object;
+    };
+    std::vector<PendingMesh> meshes_;
+};
+
+// Every top-level key, in processing order (materials before the shapes that name them).
+const std::vector<Loader::Section>& Loader::sections() {
+    static const std::vector<Section> list = {
+        struct_section<Scene>("image", kImageFields,
+                              [](Scene& s) -> Scene& { return s; }),
+        struct_section<Camera>(
+            "camera", kCameraFields, [](Scene& s) -> Camera& { return s.camera; },
+            &Loader::check_camera),
+        {"materials", &Loader::read_materials, {}},
+        {"shapes", &Loader::read_shapes, {}},
+        {"lights", &Loader::read_lights, {}},
+        struct_section<PhotonSettings>(
+            "photons", kPhotonFields,
+            [](Scene& s) -> PhotonSettings& { return s.photons; }),
+        struct_section<SamplingSettings>(
+            "sampling", kSamplingFields,
+            [](Scene& s) -> SamplingSettings& { return s.sampling; }),
+        struct_section<OutputSettings>(
+            "output", kOutputFields,
+            [](Scene& s) -> OutputSettings& { return s.output; }),
+        value_section(kRootFields[0]),
+        value_section(kRootFields[1]),
+    };
+    return list;
+}
+
+template <class T>
+Loader::Section Loader::struct_section(std::string key, const Fields<T>& fields,
+                                       T& (*target)(Scene&),
+                                       void (*check)(Loader&, const YAML::Node&,
+                                                     const Present&, const T&)) {
+    Section s;
+    s.key = key;
+    s.read = [key, &fields, target, check](Loader& l, const YAML::Node& node) {
+        T& out = target(l.scene_);
+        Present p = l.read_fields(node, Where{key, true}, fields, out);
+        if (check) check(l, node, p, out);
+    };
+    s.settings = [&fields, target](const Scene& scene) {
+        // target() only selects a member; nothing is written through it here.
+        return write_fields(fields, target(const_cast<Scene&>(scene)));
+    };
+    return s;
+}
+
+Loader::Section Loader::value_section(const Field<Scene>& field) {
+    Section s;
+    s.key = field.key;
+    s.read = [&field](Loader& l, const YAML::Node& node) {
+        l.read_value(field, node, field.key, l.scene_);
+    };
+    s.settings = [&field](const Scene& scene) {
+        return write_fields(Fields<Scene>{field}, scene)[field.key];
+    };
+    return s;
+}
+
+double Loader::number(const YAML::Node& n, const std::string& label, Rule rule) const {
+    double v = 0;
+    // A quoted scalar is a string, even if it looks like a number.
+    if (!n.IsScalar() || n.Tag() == "!" || !parse_whole(std::string_view(n.Scalar()), v))
+        fail(n, fmt::format("{} must be a number, got {}", label, describe(n)));
+    if (!std::isfinite(v) || std::fabs(v) > std::numeric_limits<float>::max())
+        fail(n, fmt::format("{} must be a finite number, got {}", label, describe(n)));
+    if (rule.ok && !rule.ok(v))
+        fail(n, fmt::format("{} must be {}, got {}", label, rule.text, n.Scalar()));
+    return v;
+}
+
+long long Loader::integer(const YAML::Node& n, const std::string& label, Rule rule,
+                          long long lo, long long hi) const {
+    long long v = 0;
+    if (!n.IsScalar() || n.Tag() == "!" ||
+        !parse_whole(std::string_view(n.Scalar()), v)) {
+        double d = 0;
+        bool numeric = n.IsScalar() && n.Tag() != "!" &&
+                       parse_whole(std::string_view(n.Scalar()), d);
+        if (numeric && std::isfinite(d) && d == std::floor(d))  // integral but too big
+            fail(n, fmt::format("{} must be an integer in [{}, {}], got {}", label, lo,
+                                hi, n.Scalar()));
+        fail(n, fmt::format("{} must be an integer, got {}", label, describe(n)));
+    }
+    if (rule.ok && !rule.ok(double(v)))
+        fail(n, fmt::format("{} must be {}, got {}", label, rule.text, n.Scalar()));
+    if (v < lo || v > hi)
+        fail(n, fmt::format("{} must be an integer in [{}, {}], got {}", label, lo, hi,
+                            n.Scalar()));
+    return v;
+}
+
+Vec3 Loader::vec3(const YAML::Node& n, const std::string& label, Rule rule,
+                  bool broadcast) const {
+    if (broadcast && n.IsScalar()) return Vec3(float(number(n, label, rule)));
+    if (!n.IsSequence())
+        fail(n,
+             fmt::format("{} must be {}, got {}", label,
+                         broadcast ? "a number or a list [r, g, b]" : "a list [x, y, z]",
+                         describe(n)));
+    if (n.size() != 3)
+        fail(n, fmt::format("{} must have 3 components, got {}", label, n.size()));
+    Vec3 v;
+    for (int i = 0; i < 3; ++i) v[i] = float(number(n[i], label, rule));
+    return v;
+}
+
+std::string Loader::text(const YAML::Node& n, const std::string& label) const {
+    if (!n.IsScalar())
+        fail(n, fmt::format("{} must be a name, got {}", label, describe(n)));
+    return n.Scalar();
+}
+
+template <class E>
+E Loader::choice(const YAML::Node& n, const std::string& label) const {
+    if (n.IsScalar())
+        for (const auto& c : names_of<E>())
+            if (c.name == n.Scalar()) return c.value;
+    fail(n, fmt::format("{} must be {}, got {}", label, one_of_enum<E>(), describe(n)));
+}
+
+template <class T>
+void Loader::read_value(const Field<T>& f, const YAML::Node& v, const std::string& label,
+                        T& out) const {
+    std::visit(
+        [&](auto m) {
+            using M = std::remove_cvref_t<decltype(out.*m)>;
+            if constexpr (std::is_same_v<M, int>)
+                out.*m = int(integer(v, label, f.rule, INT_MIN, INT_MAX));
+            else if constexpr (std::is_same_v<M, uint32_t>)
+                out.*m = uint32_t(integer(v, label, f.rule, 0, UINT32_MAX));
+            else if constexpr (std::is_same_v<M, float>)
+                out.*m = float(number(v, label, f.rule));
+            else if constexpr (std::is_same_v<M, Vec3>)
+                out.*m = vec3(v, label, f.rule, f.broadcast);
+            else if constexpr (std::is_same_v<M, std::string>)
+                out.*m = text(v, label);
+            else if constexpr (std::is_same_v<M, bool>) {
+                bool b = false;
+                if (!v.IsScalar() || v.Tag() == "!" || !YAML::convert<bool>::decode(v, b))
+                    fail(v, fmt::format("{} must be true or false, got {}", label,
+                                        describe(v)));
+                out.*m = b;
+            } else
+                out.*m = choice<M>(v, label);
+        },
+        f.member);
+}
+
+template <class T>
+Present Loader::read_fields(const YAML::Node& map, const Where& where,
+                            const Fields<T>& fields, T& out,
+                            std::string_view discriminator) const {
+    Present present;
+    // An empty section (`photons:` with nothing below) means "all defaults".
+    if (!map.IsNull()) {
+        if (!map.IsMap())
+            fail(map, fmt::format("{} must be a map of keys, got {}",
+                                  where.name.empty() ? "the scene file" : where.name,
+                                  describe(map)));
+        for (auto it = map.begin(); it != map.end(); ++it) {
+            const YAML::Node k = it->first;  // a copy: it-> yields a temporary
+            if (!k.IsScalar())
+                fail(k, fmt::format("keys must be names, got {} {}", describe(k),
+                                    where.in()));
+            const std::string key = k.Scalar();
+            if (present.count(key))
+                fail(k, fmt::format("duplicate key '{}' {}", key, where.in()));
+            present.emplace(key, it->second);
+            if (key == discriminator) continue;  // read by the caller
+            auto f = std::find_if(fields.begin(), fields.end(),
+                                  [&](const Field<T>& x) { return key == x.key; });
+            if (f == fields.end())
+                fail(k, fmt::format("unknown key '{}' {}", key, where.in()));
+            read_value(*f, it->second, where.label(key), out);
+        }
+    }
+    for (const auto& f : fields)
+        if (f.required && !present.count(f.key))
+            fail(map, fmt::format("missing key '{}' {}", f.key, where.in()));
+    return present;
+}
+
+template <class T>
+json Loader::write_fields(const Fields<T>& fields, const T& in) {
+    json j = json::object();
+    for (const auto& f : fields) {
+        std::visit(
+            [&](auto m) {
+                using M = std::remove_cvref_t<decltype(in.*m)>;
+                if constexpr (std::is_same_v<M, float>)
+                    j[f.key] = float_to_json(in.*m);
+                else if constexpr (std::is_same_v<M, Vec3>)
+                    j[f.key] = vec_to_json(in.*m);
+                else if constexpr (std::is_enum_v<M>)
+                    j[f.key] = std::string(name_of(in.*m));
+                else
+                    j[f.key] = in.*m;
+            },
+            f.member);
+    }
+    return j;
+}
+
+std::optional<YAML::Node> Loader::find_key(const YAML::Node& map,
+                                           std::string_view key) const {
+    for (auto it = map.begin(); it != map.end(); ++it)
+        if (it->first.IsScalar() && it->first.Scalar() == key) return it->second;
+    return std::nullopt;
+}
+
+// The entry of a type table (kMaterialTypes, kShapeTypes, kLightTypes) that a `type:`
+// value names.
+template <class Table>
+const auto& Loader::find_type(const YAML::Node& t, std::string_view what,
+                              const Table& types) const {
+    if (!t.IsScalar())
+        fail(t, fmt::format("{} type must be a name, got {}", what, describe(t)));
+    for (const auto& entry : types)
+        if (entry.name == t.Scalar()) return entry;
+    fail(t, fmt::format("unknown {} type '{}' (expected {})", what, t.Scalar(),
+                        type_list(types)));
+}
+
+void Loader::check_camera(Loader& l, const YAML::Node& node, const Present& p,
+                          const Camera& c) {
+    auto at = [&](const char* key) { return p.count(key) ? p.at(key) : node; };
+    Vec3 dir = c.look_at - c.position;
+    if (!(length(dir) > 0))
+        l.fail(at("look_at"), "camera.look_at must differ from camera.position");
+    if (!(length(c.up) > 0)) l.fail(at("up"), "camera.up must not be zero");
+    // Sine of the angle between the view direction and up: the camera basis needs both.
+    if (!(length(cross(normalize(dir), normalize(c.up))) > 1e-4f))
+        l.fail(at("up"), "camera.up must not be parallel to the view direction");
+}
+
+void Loader::read_materials(const YAML::Node& n) {
+    if (n.IsNull()) return;
+    if (!n.IsMap())
+        fail(n, fmt::format("materials must be a map of name: {{type: ..., ...}}, got {}",
+                            describe(n)));
+    for (auto it = n.begin(); it != n.end(); ++it) {
+        const YAML::Node k = it->first;  // a copy: it-> yields a temporary
+        const YAML::Node v = it->second;
+        if (!k.IsScalar())
+            fail(k, fmt::format("material names must be names, got {}", describe(k)));
+        const std::string name = k.Scalar();
+        for (const auto& [other, node] : material_names_)
+            if (other == name) fail(k, fmt::format("duplicate material '{}'", name));
+        const Where where{fmt::format("material '{}'", name), false};
+        if (!v.IsMap() && !v.IsNull())
+            fail(v, fmt::format(
+                        "{} must be a map like {{type: diffuse, albedo: 0.8}}, got {}",
+                        where.name, describe(v)));
+        Material m;
+        m.name = name;
+        // No `type:` means diffuse, the Material default.
+        if (v.IsMap())
+            if (auto t = find_key(v, "type"))
+                m.type = find_type(*t, "material", kMaterialTypes).value;
+        read_fields(v, Where{fmt::format("{} ({})", where.name, name_of(m.type)), false},
+                    kMaterialFields.at(m.type), m, "type");
+        if (m.type == MaterialType::Phong) {
+            Vec3 sum = m.kd + m.ks;
+            if (sum.x > 1 || sum.y > 1 || sum.z > 1)
+                fail(v,
+                     fmt::format("kd + ks of {} must not exceed 1 in any channel (energy "
+                                 "conservation), got [{}, {}, {}]",
+                                 where.name, fmt_float(sum.x), fmt_float(sum.y),
+                                 fmt_float(sum.z)));
+        }
+        material_names_.emplace_back(name, k);
+        scene_.materials.push_back(m);
+    }
+}
+
+int Loader::material_index(const YAML::Node& ref) const {
+    const std::string& name = ref.Scalar();
+    for (size_t i = 0; i < material_names_.size(); ++i)
+        if (material_names_[i].first == name) return int(i);
+    std::vector<std::string_view> names;
+    for (const auto& [n, node] : material_names_) names.push_back(n);
+    fail(ref, fmt::format("unknown material '{}' ({})", name,
+                          names.empty() ? "no materials are defined"
+                                        : "defined: " + one_of(names)));
+}
+
+void Loader::read_shapes(const YAML::Node& n) {
+    if (n.IsNull()) return;
+    if (!n.IsSequence())
+        fail(n,
+             fmt::format("shapes must be a list of entries like - {{type: sphere, ...}}, "
+                         "got {}",
+                         describe(n)));
+    for (const YAML::Node& e : n) {
+        if (!e.IsMap())
+            fail(e,
+                 fmt::format("a shape must be a map like {{type: sphere, ...}}, got {}",
+                             describe(e)));
+        auto tn = find_key(e, "type");
+        if (!tn)
+            fail(e, fmt::format("missing key 'type' in shape (expected {})",
+                                type_list(kShapeTypes)));
+        const auto* type = &find_type(*tn, "shape", kShapeTypes);
+        const std::string kind(type->name);
+        ShapeSpec s;
+        Present p = read_fields(e, Where{kind, false}, type->fields, s, "type");
+        const int id = int(scene_.objects.size());
+        Object obj;
+        obj.kind = kind;
+        obj.name = s.name.empty() ? fmt::format("{}#{}", kind, id) : s.name;
+        obj.material = material_index(p.at("material"));
+        scene_.objects.push_back(obj);
+
+        switch (type->kind) {
+            case ShapeKind::Sphere:
+                scene_.spheres.push_back({s.center, s.radius, id});
+                break;
+            case ShapeKind::Quad:
+                if (degenerate(s.edge1, s.edge2))
+                    fail(e, "degenerate quad: edge1 and edge2 are zero or parallel");
+                scene_.quads.push_back({s.corner, s.edge1, s.edge2, id});
+                break;
+            case ShapeKind::Box: {
+                for (int a = 0; a < 3; ++a)
+                    if (!(s.min[a] < s.max[a]))
+                        fail(p.at("max"),
+                             fmt::format(
+                                 "box max must be greater than min on every axis, but "
+                                 "on {} max {} <= min {}",
+                                 "xyz"[a], fmt_float(s.max[a]), fmt_float(s.min[a])));
+                // Six faces, each wound so that cross(edge1, edge2) points out of the
+                // box.
+                const Vec3 d = s.max - s.min;
+                const Vec3 ex{d.x, 0, 0}, ey{0, d.y, 0}, ez{0, 0, d.z};
+                const Vec3 lo = s.min;
+                scene_.quads.push_back({lo, ez, ey, id});       // -x
+                scene_.quads.push_back({lo + ex, ey, ez, id});  // +x
+                scene_.quads.push_back({lo, ex, ez, id});       // -y
+                scene_.quads.push_back({lo + ey, ez, ex, id});  // +y
+                scene_.quads.push_back({lo, ey, ex, id});       // -z
+                scene_.quads.push_back({lo + ez, ex, ey, id});  // +z
+                break;
+            }
+            case ShapeKind::Mesh:
+                // Read last, after everything cheap has been checked.
+                meshes_.push_back({s.file, p.at("file"), s.translate, s.scale, id});
+                break;
+        }
+    }
+}
+
+void Loader::read_lights(const YAML::Node& n) {
+    if (n.IsNull()) return;
+    if (!n.IsSequence())
+        fail(n,
+             fmt::format("lights must be a list of entries like - {{type: area, ...}}, "
+                         "got {}",
+                         describe(n)));
+    for (const YAML::Node& e : n) {
+        if (!e.IsMap())
+            fail(e, fmt::format("a light must be a map like {{type: area, ...}}, got {}",
+                                describe(e)));
+        auto tn = find_key(e, "type");
+        if (!tn)
+            fail(e, fmt::format("missing key 'type' in light (expected {})",
+                                type_list(kLightTypes)));
+        const auto* type = &find_type(*tn, "light", kLightTypes);
+        const std::string what(type->what);
+        LightSpec s;
+        Present p = read_fields(e, Where{what, false}, type->fields, s, "type");
+        auto at = [&](const char* key) { return p.count(key) ? p.at(key) : e; };
+        if (type->kind == LightKind::Area) {
+            if (p.count("corner") && p.count("center"))
+                fail(p.at("center"), "area light takes corner or center, not both");
+            if (!p.count("corner") && !p.count("center"))
+                fail(e, "missing key 'corner' (or 'center') in area light");
+            if (degenerate(s.edge1, s.edge2))
+                fail(e, "degenerate area light: edge1 and edge2 are zero or parallel");
+            if (!(s.radiance.x > 0 || s.radiance.y > 0 || s.radiance.z > 0))
+                fail(at("radiance"), "area light emits nothing: radiance is zero");
+            Vec3 corner =
+                p.count("center") ? s.center - (s.edge1 + s.edge2) * 0.5f : s.corner;
+            scene_.area_lights.push_back({corner, s.edge1, s.edge2, s.radiance});
+        } else {
+            if (!(s.intensity.x > 0 || s.intensity.y > 0 || s.intensity.z > 0))
+                fail(at("intensity"), "point light emits nothing: intensity is zero");
+            scene_.point_lights.push_back({s.position, s.intensity});
+        }
+    }
+}
+
+void Loader::load_meshes() {
+    for (const PendingMesh& m : meshes_) {
+        fs::path file(m.file);
+        if (file.is_relative()) file = base_dir_ / file;
+        std::error_code ec;
+        if (!fs::is_regular_file(file, ec))
+            fail(m.file_node, fmt::format("mesh file '{}' not found (looked for '{}')",
+                                          m.file, file.string()));
+        tinyobj::ObjReader reader;
+        tinyobj::ObjReaderConfig config;
+        config.triangulate = true;
+        config.vertex_color = false;
+        config.mtl_search_path = file.parent_path().string();
+        // Warnings (a missing .mtl, say) do not matter: materials come from the scene
+        // file.
+        if (!reader.ParseFromFile(file.string(), config))
+            fail(m.file_node,
+                 fmt::format("cannot load mesh '{}': {}", m.file, trim(reader.Error())));
+        const auto& vertices = reader.GetAttrib().vertices;
+        const size_t nv = vertices.size() / 3;
+        auto vertex = [&](const tinyobj::index_t& idx) {
+            if (idx.vertex_index < 0 || size_t(idx.vertex_index) >= nv)
+                fail(m.file_node,
+                     fmt::format("cannot load mesh '{}': a face refers to vertex "
+                                 "{}, but the file has {} vertices",
+                                 m.file, idx.vertex_index + 1, nv));
+            const float* p = &vertices[3 * size_t(idx.vertex_index)];
+            Vec3 v{p[0], p[1], p[2]};
+            if (!is_finite(v))
+                fail(
+                    m.file_node,
+                    fmt::format("cannot load mesh '{}': a vertex is not finite", m.file));
+            return v * m.scale + m.translate;
+        };
+        size_t count = 0;
+        for (const auto& shape : reader.GetShapes()) {
+            size_t offset = 0;
+            for (unsigned char fv : shape.mesh.num_face_vertices) {
+                if (offset + fv > shape.mesh.indices.size()) break;  // malformed: be safe
+                if (fv == 3) {
+                    Triangle t{vertex(shape.mesh.indices[offset]),
+                               vertex(shape.mesh.indices[offset + 1]),
+                               vertex(shape.mesh.indices[offset + 2]), m.object};
+                    // Zero-area triangles (common in exported meshes) carry no surface
+                    // and would give the tracer a NaN normal: drop them.
+                    if (length(cross(t.v1 - t.v0, t.v2 - t.v0)) > 0) {
+                        scene_.triangles.push_back(t);
+                        ++count;
+                    }
+                }
+                offset += fv;
+            }
+        }
+        if (count == 0)
+            fail(m.file_node, fmt::format("mesh '{}' has no triangles", m.file));
+    }
+}
+
+Scene Loader::run(const YAML::Node& root) {
+    if (!root.IsMap() && !root.IsNull())
+        fail(root, fmt::format("a scene file must be a map of sections (image:, camera:, "
+                               "shapes:, ...), got {}",
+                               describe(root)));
+
+    // First pass: every top-level key must be known (and appear once).
+    std::map<std::string, YAML::Node> given;
+    if (root.IsMap()) {
+        for (auto it = root.begin(); it != root.end(); ++it) {
+            const YAML::Node k = it->first;  // a copy: it-> yields a temporary
+            if (!k.IsScalar())
+                fail(k,
+                     fmt::format("keys must be names, got {} at top level", describe(k)));
+            const std::string key = k.Scalar();
+            if (given.count(key))
+                fail(k, fmt::format("duplicate key '{}' at top level", key));
+            const auto& secs = sections();
+            if (std::none_of(secs.begin(), secs.end(),
+                             [&](const Section& s) { return s.key == key; }))
+                fail(k, fmt::format("unknown key '{}' at top level", key));
+            given.emplace(key, it->second);
+        }
+    }
+    // Then each section in the table's order.
+    for (const Section& s : sections()) {
+        auto it = given.find(s.key);
+        if (it != given.end())
+            s.read(*this, it->second);
+        else if (!s.settings)  // absent collection
+            s.read(*this, YAML::Node());
+    }
+    if (scene_.objects.empty())
+        fail(given.count("shapes") ? given.at("shapes") : root, "scene has no shapes");
+    if (scene_.area_lights.empty() && scene_.point_lights.empty())
+        fail(given.count("lights") ? given.at("lights") : root, "scene has no lights");
+
+    load_meshes();
+
+    scene_.settings = json::object();
+    for (const Section& s : sections())
+        if (s.settings) scene_.settings[s.key] = s.settings(scene_);
+    return std::move(scene_);
+}
+
+Scene load_impl(const std::string& text, const std::string& origin,
+                const fs::path& base_dir, const std::vector<Override>& overrides) {
+    Reporter rep(origin, overrides);
+    try {
+        YAML::Node root;
+        try {
+            root = YAML::Load(text);
+        } catch (const YAML::Exception& e) {  // the parser's own message and mark
+            rep.fail_mark(e.mark, e.msg);
+        }
+        for (size_t i = 0; i < overrides.size(); ++i)
+            apply_override(root, overrides, i, rep);
+        Loader loader(rep, base_dir);
+        Scene scene = loader.run(root);
+        scene.path = origin;
+        return scene;
+    } catch (const SceneError&) {
+        throw;
+    } catch (const YAML::Exception& e) {  // should not happen: every access is checked
+        rep.fail_mark(e.mark, e.msg);
+    } catch (const std::exception& e) {
+        throw SceneError(fmt::format("{}: {}", origin, e.what()));
+    }
+}
+
+}  // namespace
+
+Scene load_scene(const std::string& path, const std::vector<Override>& overrides) {
+    std::error_code ec;
+    if (!fs::exists(path, ec))
+        throw SceneError(fmt::format("{}: scene file not found", path));
+    if (fs::is_directory(path, ec))
+        throw SceneError(fmt::format("{}: is a directory, not a scene file", path));
+    std::ifstream in(path, std::ios::binary);
+    if (!in.is_open()) throw SceneError(fmt::format("{}: cannot open scene file", path));
+    std::stringstream text;
+    text << in.rdbuf();
+    if (in.bad()) throw SceneError(fmt::format("{}: cannot read scene file", path));
+    return load_impl(text.str(), path, fs::path(path).parent_path(), overrides);
+}
+
+Scene load_scene_from_string(const std::string& yaml, const std::string& origin,
+                             const std::vector<Override>& overrides) {
+    return load_impl(yaml, origin, fs::path(), overrides);
+}
+
+Override parse_override(const std::string& text) {
+    const auto eq = text.find('=');
+    if (eq == std::string::npos)
+        throw SceneError(
+            fmt::format("--set {}: expected KEY.PATH=VALUE, e.g. image.width=150", text));
+    Override ov{trim(std::string_view(text).substr(0, eq)), text.substr(eq + 1)};
+    if (ov.path.empty())
+        throw SceneError(fmt::format("--set {}: the key path before '=' is empty", text));
+    for (const auto& part : split_path(ov.path))
+        if (part.empty())
+            throw SceneError(
+                fmt::format("--set {}: empty key in the path '{}'", text, ov.path));
+    return ov;
+}
+
+const char* to_string(Mode m) { return name_of(m).data(); }
+const char* to_string(MaterialType t) { return name_of(t).data(); }
+
+}  // namespace apm

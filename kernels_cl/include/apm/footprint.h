@@ -1,0 +1,397 @@
+// Footprint traversal and path predictions: the one header the photon, eye and light
+// kernels include (ALGORITHM.md sections 2-4).
+//
+// The footprint traversal walks bvh.h's flattened BVH like Bvh_Traverse, but visits every
+// node whose box meets the beam enclosing the centre ray and the predicted neighbour rays,
+// evaluates those primitives with derivatives, and predicts the closest primitive at each
+// neighbour offset - so that an object the centre misses but a neighbour hits is found.
+// On top of it: one hop of a path with its disagreement bits (Predict_Hop), a whole
+// specular chain (Predict_Path) and the area-light tests (Predict_AreaLight).
+#ifndef APM_FOOTPRINT_H
+#define APM_FOOTPRINT_H
+
+#include "apm/bvh.h"
+#include "apm/dual_geometry.h"
+#include "apm/material.h"
+#include "apm/predict.h"
+
+// Relative padding of the beam and of the distance cut-off, so that a primitive predicted
+// to be hit at an offset is not culled by round-off or by the small difference between a
+// Taylor-predicted hit and the predicted ray's exact one.
+#define APM_FOOTPRINT_PAD 0.05f
+
+// ---- The beam ----
+// Interval bounds of the rays' origins and unit directions, axis by axis. On axes where
+// every direction is negative the problem is mirrored (neg), so that the box test below
+// sees positive directions; on axes where directions change sign (straddle) a box is
+// entered from either side and never left.
+typedef struct Beam {
+    float3 olo, ohi;      // origin interval (mirrored on neg axes)
+    float3 inv_fast;      // 1 / largest direction (straddle: 1 / largest positive)
+    float3 inv_slow;      // 1 / smallest direction (straddle: 1 / largest negative's size)
+    int3 neg, straddle;   // -1 where set
+} Beam;
+
+// The centre ray and the offsets' predicted rays (predicted origin, normalised predicted
+// direction, so that t is a distance for every ray), padded.
+APM_INLINE Beam Beam_Make(const DRay* ray, const Offsets* o) {
+    int8 used = (int8)(0, 1, 2, 3, 4, 5, 6, 7) < (int8)(o->count);
+    float3 oc = DVec3_Value(ray->o), dc = DVec3_Value(ray->d);
+    float8 ox = select((float8)(oc.x), Dual_PredictAt(ray->o.x, o), used);
+    float8 oy = select((float8)(oc.y), Dual_PredictAt(ray->o.y, o), used);
+    float8 oz = select((float8)(oc.z), Dual_PredictAt(ray->o.z, o), used);
+    float8 dx = Dual_PredictAt(ray->d.x, o), dy = Dual_PredictAt(ray->d.y, o),
+           dz = Dual_PredictAt(ray->d.z, o);
+    float8 il = rsqrt(fmax(dx * dx + dy * dy + dz * dz, 1e-30f));
+    dx = select((float8)(dc.x), dx * il, used);
+    dy = select((float8)(dc.y), dy * il, used);
+    dz = select((float8)(dc.z), dz * il, used);
+    float3 olo = (float3)(Lanes_Min(ox), Lanes_Min(oy), Lanes_Min(oz));
+    float3 ohi = (float3)(Lanes_Max(ox), Lanes_Max(oy), Lanes_Max(oz));
+    float3 dlo = (float3)(Lanes_Min(dx), Lanes_Min(dy), Lanes_Min(dz));
+    float3 dhi = (float3)(Lanes_Max(dx), Lanes_Max(dy), Lanes_Max(dz));
+    // Rays between the offsets: linear in the offset for the origins, but normalised
+    // directions bulge by up to (spread)^2 / 8 beyond their chord.
+    float3 po = APM_FOOTPRINT_PAD * (ohi - olo) + 1e-6f * (fabs(olo) + fabs(ohi));
+    float3 sd = dhi - dlo;
+    float spread = fmax(fmax(sd.x, sd.y), sd.z);
+    float3 pd = APM_FOOTPRINT_PAD * sd + 0.125f * spread * spread + 1e-7f;
+    olo -= po;
+    ohi += po;
+    dlo -= pd;
+    dhi += pd;
+    Beam b;
+    b.neg = dhi < 0.0f;
+    b.straddle = (dlo <= 0.0f) & (dhi >= 0.0f);
+    b.olo = select(olo, -ohi, b.neg);
+    b.ohi = select(ohi, -olo, b.neg);
+    float3 fast = select(dhi, -dlo, b.neg), slow = select(dlo, -dhi, b.neg);
+    b.inv_fast = 1.0f / fast;
+    b.inv_slow = select(1.0f / slow, 1.0f / -dlo, b.straddle);
+    return b;
+}
+
+// Does the box meet some ray of the beam at a distance in [tmin, tmax]? Conservative: per
+// axis, the union over the beam's rays of the parameter ranges inside the slab.
+APM_INLINE bool Box_HitBeam(__global const BvhNode* node, const Beam* b, float tmin,
+                            float tmax) {
+    float3 lo = vload3(0, node->bmin), hi = vload3(0, node->bmax);
+    float3 bmin = select(lo, -hi, b->neg), bmax = select(hi, -lo, b->neg);
+    float3 n0 = bmin - b->ohi;  // > 0: every origin is before the slab
+    float3 n1 = bmax - b->olo;  // < 0: every origin is past it
+    float3 t0 = n0 * select(b->inv_slow, b->inv_fast, n0 >= 0.0f);
+    float3 t1 = n1 * select(b->inv_fast, b->inv_slow, n1 >= 0.0f);
+    // Straddling axes: an origin inside the slab may stay in it forever; from outside,
+    // the fastest direction towards the slab enters first.
+    float3 ts = select(select((float3)(-INFINITY), (b->olo - bmax) * b->inv_slow,
+                              b->olo > bmax),
+                       n0 * b->inv_fast, n0 > 0.0f);
+    t0 = select(t0, ts, b->straddle);
+    t1 = select(t1, (float3)(INFINITY), b->straddle);
+    float enter = fmax(fmax(t0.x, t0.y), fmax(t0.z, tmin));
+    float leave = fmin(fmin(t1.x, t1.y), fmin(t1.z, tmax));
+    return enter <= leave;
+}
+
+// ---- Primitives on a dual ray ----
+// The centre's distance (INFINITY: no hit beyond tmin) and, in *t8, the predicted distance
+// at each offset (INFINITY: predicted miss). q0..q2 keep the smooth quantities (sphere: b,
+// disc; planar: t, u, v) for the centre hit's derivatives.
+APM_INLINE float Footprint_Prim(__global const Prim* p, const DRay* ray, const Offsets* o,
+                                float8* t8, Dual* q0, Dual* q1, Dual* q2) {
+    float tmin = ray->tmin;
+    float tc;
+    if (p->type == APM_PRIM_SPHERE) {
+        DSphere_Eval(p, ray, q0, q1);
+        float8 b8 = Dual_PredictAt(*q0, o), d8 = Dual_PredictAt(*q1, o);
+        float8 r8 = Sphere_Root8(b8, d8, tmin);
+        *t8 = select((float8)(INFINITY), r8, (d8 >= 0.0f) & (r8 > tmin));
+        tc = q1->s0 >= 0.0f ? Sphere_Root(q0->s0, q1->s0, tmin) : -1.0f;
+    } else {
+        bool quad = p->type == APM_PRIM_QUAD;
+        DPlanar_Eval(p, ray, q0, q1, q2);
+        float8 tt = Dual_PredictAt(*q0, o);
+        int8 in = Planar_Inside8(Dual_PredictAt(*q1, o), Dual_PredictAt(*q2, o), quad);
+        *t8 = select((float8)(INFINITY), tt, in & (tt > tmin));
+        tc = Planar_Inside(q1->s0, q2->s0, quad) ? q0->s0 : -1.0f;
+    }
+    return tc > tmin ? tc : INFINITY;
+}
+
+// ---- Closest hit with the footprint ----
+typedef struct Footprint {
+    DHit hit;     // the centre's closest hit with derivatives (hit.prim -1: a miss)
+    float8 t;     // predicted distance of each offset's closest hit (ray tmax: none)
+    int8 prim;    // predicted closest primitive at each offset, -1: none
+    int8 object;  // its Prim.object, -1: none
+    int nodes;    // nodes visited, a cost statistic
+} Footprint;
+
+// Closest hit of the centre ray in (tmin, tmax) with derivatives, and the predicted
+// closest primitive at each offset. tmin >= 0.
+APM_INLINE Footprint Footprint_Closest(SceneRef s, const DRay* ray, const Offsets* o) {
+    Footprint f;
+    f.hit.prim = f.hit.object = -1;
+    f.hit.t = Dual_Const(ray->tmax);
+    f.hit.u = f.hit.v = Dual_Const(0.0f);
+    f.nodes = 0;
+    int8 used = (int8)(0, 1, 2, 3, 4, 5, 6, 7) < (int8)(o->count);
+    // Unused lanes start at distance 0: never updated, never holding back the cut-off.
+    f.t = select((float8)(0.0f), (float8)(ray->tmax), used);
+    f.prim = f.object = (int8)(-1);
+    float best = ray->tmax;
+    // Beyond the farthest current hit of any ray of the beam nothing can be closer, once
+    // every ray has a hit.
+    float cut = ray->tmax;
+    Beam beam = Beam_Make(ray, o);
+    float3 dc = DVec3_Value(ray->d);
+    int dir_neg[3] = {dc.x < 0.0f, dc.y < 0.0f, dc.z < 0.0f};
+    int stack[APM_BVH_STACK];
+    int sp = 0, node = 0;
+    while (true) {
+        __global const BvhNode* n = s.nodes + node;
+        ++f.nodes;
+        if (Box_HitBeam(n, &beam, ray->tmin, cut)) {
+            if (n->count > 0) {
+                for (int i = 0; i < n->count; ++i) {
+                    int pi = n->offset + i;
+                    __global const Prim* p = s.prims + pi;
+                    float8 t8;
+                    Dual q0, q1, q2;
+                    float tc = Footprint_Prim(p, ray, o, &t8, &q0, &q1, &q2);
+                    if (tc < best) {
+                        best = tc;
+                        f.hit.prim = pi;
+                        if (p->type == APM_PRIM_SPHERE) {
+                            f.hit.t = DSphere_T(q0, q1, ray->tmin);
+                            f.hit.u = f.hit.v = Dual_Const(0.0f);
+                        } else {
+                            f.hit.t = q0;
+                            f.hit.u = q1;
+                            f.hit.v = q2;
+                        }
+                    }
+                    int8 closer = t8 < f.t;
+                    f.t = select(f.t, t8, closer);
+                    f.prim = select(f.prim, (int8)(pi), closer);
+                    f.object = select(f.object, (int8)(p->object), closer);
+                }
+                bool all = best < ray->tmax && Lanes_Max(f.t) < ray->tmax;
+                if (all) cut = fmax(best, Lanes_Max(f.t)) * (1.0f + APM_FOOTPRINT_PAD);
+            } else {
+                int axis = -n->count - 1;
+                int left = node + 1, right = n->offset;
+                if (dir_neg[axis]) {
+                    stack[sp++] = left;
+                    node = right;
+                } else {
+                    stack[sp++] = right;
+                    node = left;
+                }
+                continue;
+            }
+        }
+        if (sp == 0) break;
+        node = stack[--sp];
+    }
+    if (f.hit.prim >= 0) DHit_Finish(&f.hit, s.prims, ray);
+    return f;
+}
+
+// ---- Shadow segments with the footprint ----
+typedef struct ShadowFootprint {
+    bool occluded;  // the centre segment is blocked
+    uint mask;      // bit k: the segment to offset k is predicted blocked
+    int nodes;
+} ShadowFootprint;
+
+// Is the segment from -> to blocked (a hit in (tmin, (1 - 1e-4) |to - from|), shade.cl's
+// stop short of the light's own surface), and at which offsets is it predicted blocked;
+// both end points may move with the seed (for the area light only `to` does).
+APM_INLINE ShadowFootprint Footprint_Occluded(SceneRef s, DVec3 from, DVec3 to,
+                                              const Offsets* o, float tmin) {
+    ShadowFootprint r;
+    r.occluded = false;
+    r.mask = 0u;
+    r.nodes = 0;
+    DVec3 dv = DVec3_Sub(to, from);
+    Dual inv_len = Dual_Rsqrt(DVec3_Dot(dv, dv));
+    Dual len = Dual_Recip(inv_len);
+    DRay ray;
+    ray.o = from;
+    ray.d = DVec3_MulD(dv, inv_len);
+    ray.tmin = tmin;
+    ray.tmax = len.s0 * (1.0f - 1e-4f);
+    int8 used = (int8)(0, 1, 2, 3, 4, 5, 6, 7) < (int8)(o->count);
+    float8 tmax8 = select((float8)(0.0f), Dual_PredictAt(len, o) * (1.0f - 1e-4f), used);
+    uint all = Offsets_Mask(o);
+    int8 blocked = (int8)(0);
+    float cut = fmax(ray.tmax, Lanes_Max(tmax8)) * (1.0f + APM_FOOTPRINT_PAD);
+    Beam beam = Beam_Make(&ray, o);
+    float3 dc = DVec3_Value(ray.d);
+    int dir_neg[3] = {dc.x < 0.0f, dc.y < 0.0f, dc.z < 0.0f};
+    int stack[APM_BVH_STACK];
+    int sp = 0, node = 0;
+    while (true) {
+        __global const BvhNode* n = s.nodes + node;
+        ++r.nodes;
+        if (Box_HitBeam(n, &beam, tmin, cut)) {
+            if (n->count > 0) {
+                for (int i = 0; i < n->count; ++i) {
+                    float8 t8;
+                    Dual q0, q1, q2;
+                    float tc = Footprint_Prim(s.prims + n->offset + i, &ray, o, &t8, &q0,
+                                              &q1, &q2);
+                    r.occluded |= tc < ray.tmax;
+                    blocked |= t8 < tmax8;
+                }
+                r.mask = Mask_Bits(blocked) & all;
+                // Everything blocked: nothing left to disagree about.
+                if (r.occluded && r.mask == all) return r;
+            } else {
+                int axis = -n->count - 1;
+                int left = node + 1, right = n->offset;
+                if (dir_neg[axis]) {
+                    stack[sp++] = left;
+                    node = right;
+                } else {
+                    stack[sp++] = right;
+                    node = left;
+                }
+                continue;
+            }
+        }
+        if (sp == 0) break;
+        node = stack[--sp];
+    }
+    return r;
+}
+
+// ---- One hop of a path ----
+// The footprint traversal of ray; *disagree gets the offsets whose predicted hit differs
+// from the centre's: by object (the classification), and where the centre's hit is
+// specular also by primitive, because the continuation's derivatives are those of the
+// centre's primitive (a mirror box's other face reflects elsewhere).
+APM_INLINE Footprint Predict_Hop(SceneRef s, __global const Material* materials,
+                                 const DRay* ray, const Offsets* o, uint* disagree) {
+    Footprint f = Footprint_Closest(s, ray, o);
+    int8 differs = f.object != (int8)(f.hit.object);
+    if (f.hit.prim >= 0 &&
+        Material_IsSpecular(materials[s.prims[f.hit.prim].material].type))
+        differs |= f.prim != (int8)(f.hit.prim);
+    *disagree |= Mask_Bits(differs) & Offsets_Mask(o);
+    return f;
+}
+
+// ---- A whole specular chain ----
+#define APM_PATH_MAX 8
+
+typedef struct PathPrediction {
+    uint disagree;  // bit k: offset k's predicted classification differs from the centre's
+    uint code;      // the centre's classification (PathCode_Push over objects[])
+    int length;     // hops in the centre's classification
+    int objects[APM_PATH_MAX];  // the centre's object per hop, -1: a miss
+    DHit hit;       // the centre's last hit with derivatives (prim -1: the path missed)
+    float3 dir;     // the centre's direction arriving at that hit (value)
+    int nodes;      // footprint nodes visited, all hops
+} PathPrediction;
+
+// Traces ray with derivatives through mirror and dielectric hits up to the first
+// non-specular hit, a miss, or max_hops hops (at most APM_PATH_MAX), and predicts the
+// classification at every offset. At the k-th dielectric hit bit k of refract_bits picks
+// the refracted branch (else the reflected one); a centre TIR forces reflection, and
+// offsets predicted across the critical angle disagree when refraction was asked for.
+APM_INLINE PathPrediction Predict_Path(SceneRef s, __global const Material* materials,
+                                       DRay ray, const Offsets* o, int max_hops, float eps,
+                                       uint refract_bits) {
+    PathPrediction r;
+    r.disagree = 0u;
+    r.code = APM_PATH_CODE_INIT;
+    r.length = 0;
+    r.nodes = 0;
+    int dielectric = 0;
+    max_hops = min(max_hops, APM_PATH_MAX);
+    for (int hop = 0; hop < max_hops; ++hop) {
+        Footprint f = Predict_Hop(s, materials, &ray, o, &r.disagree);
+        r.nodes += f.nodes;
+        r.objects[r.length++] = f.hit.object;
+        r.code = PathCode_Push(r.code, f.hit.object);
+        r.hit = f.hit;
+        r.dir = DVec3_Value(ray.d);
+        if (f.hit.prim < 0) break;
+        __global const Material* m = materials + s.prims[f.hit.prim].material;
+        if (!Material_IsSpecular(m->type)) break;
+        if (m->type == APM_MAT_DIELECTRIC && ((refract_bits >> dielectric++) & 1u)) {
+            DRefract info;
+            DRay t = DRay_Refract(&ray, &f.hit, m->ior, eps, &info);
+            r.disagree |= Predict_Crossings(info.sin2_t, 1.0f, o);
+            ray = info.tir ? DRay_Reflect(&ray, &f.hit, eps) : t;
+        } else {
+            ray = DRay_Reflect(&ray, &f.hit, eps);
+        }
+    }
+    return r;
+}
+
+// ---- Area light: shade, shadow and highlight (ALGORITHM.md section 4) ----
+typedef struct LightPrediction {
+    bool shade;      // centre lit geometrically: n.wi > 0 and the light faces x
+    bool shadow;     // centre segment x -> L blocked
+    bool highlight;  // centre inside the Phong highlight (false for other materials)
+    // Bit k: the test at light point k (Offsets_Light order) is predicted to differ from
+    // the centre's.
+    uint shade_diff, shadow_diff, highlight_diff;
+    int nodes;
+} LightPrediction;
+
+// The cosine threshold equivalent to the highlight threshold on the Phong lobe value
+// Lum(ks) (e+2)/(2 pi) cos^e toward the light: the lobe is monotone in the cosine, and the
+// cosine, nearly linear in L, predicts far better than its e-th power does.
+APM_INLINE float Phong_HighlightCosine(__global const Material* m, float threshold) {
+    float peak = Luminance(F3(m->color1)) * (m->exponent + 2.0f) * (0.5f * APM_INV_PI);
+    if (peak <= 0.0f) return 2.0f;  // no lobe: never inside
+    return pow(fmax(threshold, 0.0f) / peak, 1.0f / m->exponent);
+}
+
+// The three tests at shading point x (normal n facing the viewer wo) with the light's
+// centre L as seed, predicted at its 8 points. The shadow segment is traced only when some
+// light point may be lit (shade or shade_diff); tmin as in shade.cl (0 from an offset x).
+APM_INLINE LightPrediction Predict_AreaLight(SceneRef s, __global const Light* light,
+                                             __global const Material* m, float3 x,
+                                             float3 n, float3 wo, float highlight_threshold,
+                                             float tmin) {
+    LightPrediction r;
+    r.shadow = r.highlight = false;
+    r.shadow_diff = r.highlight_diff = 0u;
+    r.nodes = 0;
+    float3 e1 = F3(light->e1), e2 = F3(light->e2), ln = F3(light->n);
+    Offsets o = Offsets_Light(e1, e2);
+    uint all = Offsets_Mask(&o);
+    DVec3 l = DVec3_Seed(F3(light->p0) + 0.5f * (e1 + e2));
+    DVec3 to_l = DVec3_AddF(l, -x);
+    DVec3 wi = DVec3_MulD(to_l, Dual_Rsqrt(DVec3_Dot(to_l, to_l)));
+    // ---- shade (attached shadow) ----
+    Dual cos_x = DVec3_DotF(wi, n), cos_l = -DVec3_DotF(wi, ln);
+    r.shade = cos_x.s0 > 0.0f && cos_l.s0 > 0.0f;
+    int8 lit = (Dual_PredictAt(cos_x, &o) > 0.0f) & (Dual_PredictAt(cos_l, &o) > 0.0f);
+    r.shade_diff = Mask_Bits(lit ^ (int8)(r.shade ? -1 : 0)) & all;
+    // ---- shadow (cast shadow) ----
+    if (r.shade || r.shade_diff) {
+        ShadowFootprint sf = Footprint_Occluded(s, DVec3_Const(x), l, &o, tmin);
+        r.shadow = sf.occluded;
+        r.shadow_diff = (r.shadow ? ~sf.mask : sf.mask) & all;
+        r.nodes = sf.nodes;
+    }
+    // ---- highlight ----
+    if (m->type == APM_MAT_PHONG) {
+        // Reflect(-wi, n) = 2 (wi.n) n - wi; c = its cosine with wo.
+        DVec3 refl = DVec3_Sub(DVec3_FromScaled(n, 2.0f * cos_x), wi);
+        Dual c = DVec3_DotF(refl, wo);
+        float c_thr = Phong_HighlightCosine(m, highlight_threshold);
+        r.highlight = c.s0 > c_thr;
+        r.highlight_diff = Predict_Crossings(c, c_thr, &o);
+    }
+    return r;
+}
+
+#endif  // APM_FOOTPRINT_H
