@@ -52,5 +52,8 @@ sampling: {light_samples: 64, aa: 4, max_specular_depth: 8, min_throughput: 0.01
 
 output: {exposure: 0}
 
+# The adaptive method: the paper's coarse budgets (its adaptive column); m and n as above.
+adaptive: {photons: true, light: true, aa: true, order: 1, caustic: 5000, global: 100000}
+
 mode: adaptive   # the CLI's --mode overrides it
 seed: 1

@@ -134,10 +134,23 @@ TEST(SceneDefaults, SettingsJsonHoldsEveryEffectiveSetting) {
                     "filter": "cone", "cone_k": 1.1, "max_bounces": 16},
         "sampling": {"light_samples": 64, "aa": 4, "max_specular_depth": 8,
                      "min_throughput": 0.01},
+        "adaptive": {"photons": true, "light": true, "aa": true, "order": 1,
+                     "caustic": 5000, "global": 100000, "split": 2, "max_depth": 3,
+                     "aa_midpoints": false, "highlight_threshold": 0.1},
         "output": {"exposure": 0},
         "mode": "adaptive",
         "seed": 1})");
     EXPECT_EQ(s.settings, want) << s.settings.dump(2);
+}
+
+TEST(SceneAdaptive, StagesAndOrderFromOverrides) {
+    apm::Scene s = load(kMinimal, {{"adaptive.light", "false"}, {"adaptive.order", "2"}});
+    EXPECT_FALSE(s.adaptive.light);
+    EXPECT_TRUE(s.adaptive.photons);
+    EXPECT_EQ(s.adaptive.order, 2);
+    EXPECT_THROW(load(kMinimal, {{"adaptive.order", "3"}}), apm::SceneError);
+    EXPECT_THROW(load(kMinimal, {{"adaptive.split", "1"}}), apm::SceneError);
+    EXPECT_THROW(load(kMinimal, {{"adaptive.aa", "7"}}), apm::SceneError);
 }
 
 TEST(SceneParse, EverySettingIsRead) {

@@ -96,6 +96,21 @@ struct SamplingSettings {
     float min_throughput = 0.01f;  // eye specular branches below this are dropped
 };
 
+// The adaptive method (ALGORITHM.md sections 3-4). Used in adaptive mode only; each
+// stage can be switched off alone, so that every row of the paper's Table 1 renders.
+struct AdaptiveSettings {
+    bool photons = true;  // step 1: AD photon tracing (else uniform, photons.* budgets)
+    bool light = true;    // step 2.3-2.4: AD area-light sampling (else m samples)
+    bool aa = true;       // step 2.1-2.2: AD anti-aliasing (else n x n everywhere)
+    int order = 1;        // Taylor order of every prediction: 1 or 2
+    int caustic = 5000;   // coarse caustic photon budget
+    int global = 100000;  // coarse global photon budget
+    int split = 2;        // a disagreeing photon cell splits into split x split
+    int max_depth = 3;    // photon cell subdivision levels at most
+    bool aa_midpoints = false;        // AA: predict at the 4 edge midpoints too
+    float highlight_threshold = 0.1f;  // Phong lobe value, relative to its peak
+};
+
 struct OutputSettings {
     float exposure = 0;  // PNG preview: multiply by 2^exposure before tone mapping
 };
@@ -113,6 +128,7 @@ struct Scene {
     std::vector<PointLight> point_lights;
     PhotonSettings photons;
     SamplingSettings sampling;
+    AdaptiveSettings adaptive;
     OutputSettings output;
     Mode mode = Mode::Adaptive;
     uint32_t seed = 1;

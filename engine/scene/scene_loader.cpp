@@ -182,6 +182,22 @@ const Fields<SamplingSettings> kSamplingFields = {
      .rule = kNonNegative},
     {.key = "min_throughput", .member = &SamplingSettings::min_throughput, .rule = kUnit},
 };
+constexpr Rule kOrder{[](double v) { return v == 1 || v == 2; }, "1 or 2"};
+constexpr Rule kSplit{[](double v) { return v >= 2; }, ">= 2"};
+const Fields<AdaptiveSettings> kAdaptiveFields = {
+    {.key = "photons", .member = &AdaptiveSettings::photons},
+    {.key = "light", .member = &AdaptiveSettings::light},
+    {.key = "aa", .member = &AdaptiveSettings::aa},
+    {.key = "order", .member = &AdaptiveSettings::order, .rule = kOrder},
+    {.key = "caustic", .member = &AdaptiveSettings::caustic, .rule = kNonNegative},
+    {.key = "global", .member = &AdaptiveSettings::global, .rule = kNonNegative},
+    {.key = "split", .member = &AdaptiveSettings::split, .rule = kSplit},
+    {.key = "max_depth", .member = &AdaptiveSettings::max_depth, .rule = kNonNegative},
+    {.key = "aa_midpoints", .member = &AdaptiveSettings::aa_midpoints},
+    {.key = "highlight_threshold",
+     .member = &AdaptiveSettings::highlight_threshold,
+     .rule = kUnit},
+};
 const Fields<OutputSettings> kOutputFields = {
     {.key = "exposure", .member = &OutputSettings::exposure},
 };
@@ -601,6 +617,9 @@ const std::vector<Loader::Section>& Loader::sections() {
         struct_section<SamplingSettings>(
             "sampling", kSamplingFields,
             [](Scene& s) -> SamplingSettings& { return s.sampling; }),
+        struct_section<AdaptiveSettings>(
+            "adaptive", kAdaptiveFields,
+            [](Scene& s) -> AdaptiveSettings& { return s.adaptive; }),
         struct_section<OutputSettings>(
             "output", kOutputFields,
             [](Scene& s) -> OutputSettings& { return s.output; }),
