@@ -4,7 +4,7 @@
 
 #define APM_PROBE_STRUCTS(X)                                                              \
     X(Float3) X(Material) X(Prim) X(BvhNode) X(Light) X(Camera) X(Photon) X(EmitBatch)    \
-    X(CausticTarget) X(EyeParams) X(HitRecord)
+    X(CausticTarget) X(EyeParams) X(HitRecord) X(PhotonCell)
 
 __kernel void Abi_Probe(__global int* out) {
     int i = 0;

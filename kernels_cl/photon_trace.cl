@@ -28,55 +28,70 @@ APM_INLINE float Caustic_Density(__global const CausticTarget* targets, int num_
     return density;
 }
 
-APM_INLINE Emission Photon_Emit(__global const Light* light, EmitBatch b,
-                                __global const CausticTarget* targets, int cell, Rng* rng) {
-    Emission e;
-    e.valid = true;
-    int cx = cell % b.grid_x, cy = cell / b.grid_x;
-    float u1 = Rng_Next(rng), u2 = Rng_Next(rng);
+// The direction of cell-domain point (s1, s2) for this batch's light and map.
+APM_INLINE float3 Photon_Direction(__global const Light* light, EmitBatch b,
+                                   __global const CausticTarget* targets, float3 origin,
+                                   float s1, float s2, float* cos_max) {
     float3 n = F3(light->n);
-    if (light->type == APM_LIGHT_AREA)
-        e.origin = F3(light->p0) + u1 * F3(light->e1) + u2 * F3(light->e2);
-    else
-        e.origin = F3(light->p0);
-    // Stratified direction: cell (cx, cy) of the grid over [0,1)^2, jittered.
-    float s1 = ((float)cx + Rng_Next(rng)) / (float)b.grid_x;
-    float s2 = ((float)cy + Rng_Next(rng)) / (float)b.grid_y;
-    float3 le = F3(light->radiance);
     if (b.map == APM_MAP_GLOBAL) {
-        if (light->type == APM_LIGHT_AREA) {
-            e.dir = Sample_CosineHemisphere(n, s1, s2);
-        } else {
-            e.dir = Sample_UniformSphere(s1, s2);
-        }
-        e.power = le * b.power_scale;  // Phi / cells, exactly
-        return e;
+        *cos_max = -1.0f;
+        return light->type == APM_LIGHT_AREA ? Sample_CosineHemisphere(n, s1, s2)
+                                             : Sample_UniformSphere(s1, s2);
     }
     // Caustic: uniform in the cone towards this batch's target.
     __global const CausticTarget* t = targets + b.target;
-    float3 to_c = F3(t->center) - e.origin;
+    float3 to_c = F3(t->center) - origin;
     float d2 = dot(to_c, to_c);
     float r2 = t->radius * t->radius;
-    if (d2 <= r2) {
+    *cos_max = d2 > r2 ? sqrt(1.0f - r2 / d2) : 2.0f;  // 2: inside the target
+    return Sample_UniformCone(to_c * rsqrt(d2), fmin(*cos_max, 1.0f), s1, s2);
+}
+
+APM_INLINE Emission Photon_Emit(__global const Light* light, EmitBatch b,
+                                __global const CausticTarget* targets, PhotonCell* cell,
+                                Rng* rng) {
+    Emission e;
+    e.valid = true;
+    if (cell->pos_u < 0.0f) {
+        cell->pos_u = Rng_Next(rng);
+        cell->pos_v = Rng_Next(rng);
+    }
+    float3 n = F3(light->n);
+    if (light->type == APM_LIGHT_AREA)
+        e.origin = F3(light->p0) + cell->pos_u * F3(light->e1) + cell->pos_v * F3(light->e2);
+    else
+        e.origin = F3(light->p0);
+    // Stratified direction: a jittered point of the cell's rectangle.
+    float s1 = cell->u0 + cell->du * Rng_Next(rng);
+    float s2 = cell->v0 + cell->dv * Rng_Next(rng);
+    float3 le = F3(light->radiance);
+    float measure = cell->du * cell->dv;
+    float cos_max;
+    e.dir = Photon_Direction(light, b, targets, e.origin, s1, s2, &cos_max);
+    if (b.map == APM_MAP_GLOBAL) {
+        e.power = le * (b.power_scale * measure);  // the cell's share of Phi, exactly
+        return e;
+    }
+    if (cos_max > 1.0f) {
         e.valid = false;
         return e;
     }
-    float cos_max = sqrt(1.0f - r2 / d2);
-    e.dir = Sample_UniformCone(to_c * rsqrt(d2), cos_max, s1, s2);
     float density = Caustic_Density(targets, b.num_targets, e.origin, e.dir);
     float cos_l = light->type == APM_LIGHT_AREA ? dot(e.dir, n) : 1.0f;
     if (cos_l <= 0.0f || density <= 0.0f) {
         e.valid = false;
         return e;
     }
-    // Flux through (dA, dw) is L cos dA dw; with position pdf 1/A and the balance
-    // density of directions, a photon carries L cos A / density (point: I / density).
+    // Flux through (dA, dw) is L cos dA dw. With position pdf 1/A and the coarse
+    // cells' balance-heuristic density of directions, a coarse photon carries
+    // L cos A / density (point: I / density); a refined cell's photon the share
+    // measure * coarse_cells of that.
     float area = light->type == APM_LIGHT_AREA ? light->area : 1.0f;
-    e.power = le * (cos_l * area / density);
+    e.power = le * (cos_l * area * measure * (float)b.coarse_cells / density);
     return e;
 }
 
-APM_INLINE void Photon_Store(__global Photon* photons, __global uint* keys,
+APM_INLINE void Photon_Store(__global Photon* photons, __global ulong* keys,
                              __global volatile int* counter, int capacity, float3 x,
                              float3 n, float3 power, uint info, uint path, uint bounce) {
     int slot = atomic_inc(counter);
@@ -88,22 +103,30 @@ APM_INLINE void Photon_Store(__global Photon* photons, __global uint* keys,
     p.info = info;
     photons[slot] = p;
     // Sort key that restores a deterministic order whatever the atomic order was.
-    keys[slot] = (path << 8) | min(bounce, 255u);
+    keys[slot] = ((ulong)path << 8) | min(bounce, 255u);
 }
 
+// One work-item per cell. With b.refine, a cell whose predicted classification
+// disagrees at its corners is not stored but appended to `queue`; the host splits it
+// and traces its children in the next launch (one launch per subdivision level).
 __kernel void Photon_Trace(__global const BvhNode* nodes, __global const Prim* prims,
                            __global const Material* materials,
                            __global const Light* lights,
                            __global const CausticTarget* targets, EmitBatch b,
-                           __global Photon* photons, __global uint* keys,
+                           __global const PhotonCell* cells, __global Photon* photons,
+                           __global ulong* keys, __global PhotonCell* queue,
                            __global volatile int* counter) {
-    // counter[0]: photons stored (may pass capacity); counter[1]: rays traced.
-    int cell = get_global_id(0);
-    if (cell >= b.grid_x * b.grid_y) return;
-    uint path = (uint)(b.first_path + cell);
+    // counter[0]: photons stored (may pass capacity); counter[1]: rays traced;
+    // counter[2]: cells queued for refinement (may pass queue_capacity).
+    int id = get_global_id(0);
+    if (id >= b.num_cells) return;
+    PhotonCell cell = cells[id];
+    uint path = cell.path;
     Rng rng = Rng_Init(b.seed, path, 0x70686f74U);
-    Emission e = Photon_Emit(lights + b.light, b, targets, cell, &rng);
+    Emission e = Photon_Emit(lights + b.light, b, targets, &cell, &rng);
     if (!e.valid) return;
+    uint edge = cell.depth > 0 ? APM_PHOTON_EDGE : 0u;
+    uint depth_bits = (uint)min(cell.depth, 255) << APM_PHOTON_DEPTH_SHIFT;
     SceneRef s = {nodes, prims};
     Ray ray;
     ray.o = e.origin;
@@ -142,7 +165,8 @@ __kernel void Photon_Trace(__global const BvhNode* nodes, __global const Prim* p
         } else {
             // ---- Diffuse or Phong: store, then Russian roulette ----
             uint info = (uint)bounce | (diffuse_before ? APM_PHOTON_DIFFUSE_BEFORE : 0u) |
-                        (specular_before ? APM_PHOTON_SPECULAR_BEFORE : 0u);
+                        (specular_before ? APM_PHOTON_SPECULAR_BEFORE : 0u) | edge |
+                        depth_bits;
             if (b.map == APM_MAP_GLOBAL) {
                 Photon_Store(photons, keys, counter, b.capacity, x, n, power, info, path,
                              bounce);

@@ -16,7 +16,7 @@ TEST(Abi, HostAndDeviceLayoutsAgree) {
     const std::vector<int> host = {
         sizeof(Float3), sizeof(Material), sizeof(Prim), sizeof(BvhNode), sizeof(Light),
         sizeof(Camera), sizeof(Photon), sizeof(EmitBatch), sizeof(CausticTarget),
-        sizeof(EyeParams), sizeof(HitRecord),
+        sizeof(EyeParams), sizeof(HitRecord), sizeof(PhotonCell),
         offsetof(Material, type), offsetof(Prim, material), offsetof(Prim, n),
         offsetof(Light, radiance), offsetof(Photon, info), offsetof(HitRecord, wo),
         offsetof(EmitBatch, power_scale), offsetof(EyeParams, light_samples_y)};

@@ -23,6 +23,7 @@ shapes:
 lights:
   - {}
 photons: {{global: 200000, caustic: 0, max_bounces: 64}}
+mode: conventional
 )",
                        albedo, light);
 }
@@ -38,7 +39,7 @@ Traced trace(const std::string& yaml) {
     ClContext cl;
     DeviceScene dev(cl, cs.bvh.nodes, cs.prims, cs.materials, cs.lights, cs.camera);
     PhotonTracer tracer(cl, dev, cs.lights, cs.caustic_targets, cs.ray_epsilon);
-    Traced t{tracer.trace(scene.photons, scene.seed), {}};
+    Traced t{tracer.trace(emission_for(scene), scene.seed), {}};
     for (const auto& l : cs.lights) t.light_power = t.light_power + light_power(l);
     return t;
 }
@@ -97,6 +98,7 @@ shapes:
 lights:
   - {type: point, position: [0, 3, 0], intensity: 10}
 photons: {global: 1000, caustic: 20000}
+mode: conventional
 )");
     const auto& c = t.result.caustic_stats;
     EXPECT_EQ(c.emitted, 20000);

@@ -33,29 +33,50 @@ std::vector<int> split_budget(int total, const std::vector<double>& weights) {
     return out;
 }
 
+EmissionSettings emission_for(const Scene& scene) {
+    EmissionSettings es;
+    es.refine = scene.mode == Mode::Adaptive && scene.adaptive.photons;
+    es.caustic = es.refine ? scene.adaptive.caustic : scene.photons.caustic;
+    es.global = es.refine ? scene.adaptive.global : scene.photons.global;
+    es.max_bounces = scene.photons.max_bounces;
+    es.split = scene.adaptive.split;
+    es.max_depth = scene.adaptive.max_depth;
+    return es;
+}
+
 PhotonTracer::PhotonTracer(ClContext& cl, const DeviceScene& scene,
                            std::vector<abi::Light> lights,
-                           std::vector<abi::CausticTarget> targets, float ray_epsilon)
+                           std::vector<abi::CausticTarget> targets, float ray_epsilon,
+                           const std::string& build_options)
     : cl_(cl),
       scene_(scene),
       lights_(std::move(lights)),
       targets_(std::move(targets)),
       ray_epsilon_(ray_epsilon),
-      kernel_(cl.build("photon_trace.cl"), "Photon_Trace") {}
+      kernel_(cl.build("photon_trace.cl", build_options), "Photon_Trace") {}
 
-void PhotonTracer::run_batch(abi::EmitBatch b, const cl::Buffer& targets,
-                             std::vector<abi::Photon>& out, MapStats& stats) {
-    const size_t cells = static_cast<size_t>(b.grid_x) * b.grid_y;
-    stats.emitted += static_cast<long long>(cells);
-    // Capacity guess; the kernel counts past it and we rerun once with the exact size.
-    size_t capacity = b.map == APM_MAP_GLOBAL ? 3 * cells + 1024 : cells + 1024;
+std::vector<abi::PhotonCell> PhotonTracer::launch(abi::EmitBatch b,
+                                                  const std::vector<abi::PhotonCell>& cells,
+                                                  const cl::Buffer& targets,
+                                                  std::vector<abi::Photon>& out,
+                                                  MapStats& stats) {
+    const size_t n = cells.size();
+    b.num_cells = static_cast<int>(n);
+    stats.emitted += static_cast<long long>(n);
+    cl::Buffer cell_buf = upload(cl_, cells);
+    // Capacity guesses; the kernel counts past them and we rerun once with exact sizes.
+    size_t capacity = b.map == APM_MAP_GLOBAL ? 3 * n + 1024 : n + 1024;
+    size_t queue_capacity = b.refine ? n / 4 + 1024 : 1;
     for (int attempt = 0; attempt < 2; ++attempt) {
         cl::Buffer photons(cl_.context(), CL_MEM_WRITE_ONLY, capacity * sizeof(abi::Photon));
-        cl::Buffer keys(cl_.context(), CL_MEM_WRITE_ONLY, capacity * sizeof(uint32_t));
-        int zero[2] = {0, 0};
+        cl::Buffer keys(cl_.context(), CL_MEM_WRITE_ONLY, capacity * sizeof(uint64_t));
+        cl::Buffer queue(cl_.context(), CL_MEM_WRITE_ONLY,
+                         queue_capacity * sizeof(abi::PhotonCell));
+        int zero[3] = {0, 0, 0};
         cl::Buffer counter(cl_.context(), CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR,
                            sizeof(zero), zero);
         b.capacity = static_cast<int>(capacity);
+        b.queue_capacity = static_cast<int>(queue_capacity);
         int arg = 0;
         kernel_.setArg(arg++, scene_.nodes);
         kernel_.setArg(arg++, scene_.prims);
@@ -63,40 +84,88 @@ void PhotonTracer::run_batch(abi::EmitBatch b, const cl::Buffer& targets,
         kernel_.setArg(arg++, scene_.lights);
         kernel_.setArg(arg++, targets);
         kernel_.setArg(arg++, b);
+        kernel_.setArg(arg++, cell_buf);
         kernel_.setArg(arg++, photons);
         kernel_.setArg(arg++, keys);
+        kernel_.setArg(arg++, queue);
         kernel_.setArg(arg++, counter);
-        cl_.queue().enqueueNDRangeKernel(kernel_, cl::NullRange, global_range(cells),
+        cl_.queue().enqueueNDRangeKernel(kernel_, cl::NullRange, global_range(n),
                                          cl::NDRange(kLocalSize));
-        int counts[2] = {0, 0};
+        int counts[3] = {0, 0, 0};
         cl_.queue().enqueueReadBuffer(counter, CL_TRUE, 0, sizeof(counts), counts);
-        int count = counts[0];
-        if (static_cast<size_t>(count) > capacity) {
-            capacity = static_cast<size_t>(count);
+        if (static_cast<size_t>(counts[0]) > capacity ||
+            static_cast<size_t>(counts[2]) > queue_capacity) {
+            capacity = std::max<size_t>(capacity, counts[0]);
+            queue_capacity = std::max<size_t>(queue_capacity, counts[2]);
             continue;
         }
+        const int count = counts[0];
         std::vector<abi::Photon> got;
-        std::vector<uint32_t> key;
+        std::vector<uint64_t> key;
         read_back(cl_, photons, got, count);
         read_back(cl_, keys, key, count);
         // Atomic slots come in thread order; the path/bounce key restores one order.
         std::vector<uint32_t> idx(count);
         std::iota(idx.begin(), idx.end(), 0u);
-        std::sort(idx.begin(), idx.end(), [&](uint32_t a, uint32_t c) { return key[a] < key[c]; });
+        std::sort(idx.begin(), idx.end(),
+                  [&](uint32_t a, uint32_t c) { return key[a] < key[c]; });
         out.reserve(out.size() + count);
         for (uint32_t i : idx) out.push_back(got[i]);
         stats.stored += count;
         stats.rays += counts[1];
-        return;
+        std::vector<abi::PhotonCell> queued;
+        read_back(cl_, queue, queued, counts[2]);
+        std::sort(queued.begin(), queued.end(),
+                  [](const abi::PhotonCell& a, const abi::PhotonCell& c) {
+                      return a.path < c.path;
+                  });
+        return queued;
+    }
+    throw std::runtime_error("photon buffers did not grow to the kernel's counts");
+}
+
+void PhotonTracer::run_batch(abi::EmitBatch b, int grid_x, int grid_y,
+                             const EmissionSettings& es, const cl::Buffer& targets,
+                             std::vector<abi::Photon>& out, MapStats& stats) {
+    b.coarse_cells = grid_x * grid_y;
+    b.max_depth = es.refine ? es.max_depth : 0;
+    std::vector<abi::PhotonCell> cells;
+    cells.reserve(static_cast<size_t>(grid_x) * grid_y);
+    for (int y = 0; y < grid_y; ++y)
+        for (int x = 0; x < grid_x; ++x)
+            cells.push_back({float(x) / float(grid_x), float(y) / float(grid_y),
+                             1.0f / float(grid_x), 1.0f / float(grid_y), -1.0f, -1.0f,
+                             next_path_++, 0});
+    for (int depth = 0; !cells.empty(); ++depth) {
+        b.refine = es.refine && depth < es.max_depth ? 1 : 0;
+        std::vector<abi::PhotonCell> queued = launch(b, cells, targets, out, stats);
+        stats.refined_cells += static_cast<long long>(queued.size());
+        // ---- Split each queued cell into split x split children ----
+        cells.clear();
+        const int s = es.split;
+        for (const auto& parent : queued) {
+            for (int j = 0; j < s; ++j) {
+                for (int i = 0; i < s; ++i) {
+                    abi::PhotonCell c = parent;
+                    c.du = parent.du / float(s);
+                    c.dv = parent.dv / float(s);
+                    c.u0 = parent.u0 + float(i) * c.du;
+                    c.v0 = parent.v0 + float(j) * c.dv;
+                    c.path = next_path_++;
+                    c.depth = parent.depth + 1;
+                    cells.push_back(c);
+                }
+            }
+        }
     }
 }
 
-PhotonTraceResult PhotonTracer::trace(const PhotonSettings& settings, uint32_t seed) {
+PhotonTraceResult PhotonTracer::trace(const EmissionSettings& settings, uint32_t seed) {
     auto t0 = std::chrono::steady_clock::now();
     PhotonTraceResult result;
+    next_path_ = 0;
     std::vector<double> power;
     for (const auto& l : lights_) power.push_back(l.power_lum);
-    int first_path = 0;
 
     // ---- Global map: every light's whole emission domain ----
     std::vector<int> global = split_budget(settings.global, power);
@@ -108,19 +177,17 @@ PhotonTraceResult PhotonTracer::trace(const PhotonSettings& settings, uint32_t s
         b.light = static_cast<int>(li);
         b.map = APM_MAP_GLOBAL;
         b.target = -1;
-        stratify(global[li], b.grid_x, b.grid_y);
-        b.first_path = first_path;
+        int gx, gy;
+        stratify(global[li], gx, gy);
         b.seed = seed;
         b.max_bounces = settings.max_bounces;
         b.ray_epsilon = ray_epsilon_;
         const float pi = std::numbers::pi_v<float>;
-        float extent = l.type == APM_LIGHT_AREA ? pi * l.area : 4 * pi;
-        b.power_scale = extent / static_cast<float>(global[li]);
-        run_batch(b, no_targets, result.global, result.global_stats);
-        first_path += global[li];
+        const float extent = l.type == APM_LIGHT_AREA ? pi * l.area : 4 * pi;
+        b.power_scale = extent;
+        run_batch(b, gx, gy, settings, no_targets, result.global, result.global_stats);
         Vec3 le(l.radiance.x, l.radiance.y, l.radiance.z);
-        result.global_stats.emitted_power =
-            result.global_stats.emitted_power + le * (extent);
+        result.global_stats.emitted_power = result.global_stats.emitted_power + le * extent;
     }
 
     // ---- Caustic map: towards the specular objects' bounding spheres ----
@@ -150,14 +217,13 @@ PhotonTraceResult PhotonTracer::trace(const PhotonSettings& settings, uint32_t s
                 b.light = static_cast<int>(li);
                 b.map = APM_MAP_CAUSTIC;
                 b.target = static_cast<int>(k);
-                stratify(cells[k], b.grid_x, b.grid_y);
-                b.first_path = first_path;
+                int gx, gy;
+                stratify(cells[k], gx, gy);
                 b.seed = seed ^ 0xc0ffee11u;
                 b.max_bounces = settings.max_bounces;
                 b.num_targets = static_cast<int>(targets.size());
                 b.ray_epsilon = ray_epsilon_;
-                run_batch(b, tbuf, result.caustic, result.caustic_stats);
-                first_path += cells[k];
+                run_batch(b, gx, gy, settings, tbuf, result.caustic, result.caustic_stats);
             }
         }
     }

@@ -33,15 +33,39 @@ void stratify(int cells, int& grid_x, int& grid_y);
 // Splits `total` into integer shares proportional to `weights` (largest remainder).
 std::vector<int> split_budget(int total, const std::vector<double>& weights);
 
+// How photons are emitted: the budgets, and whether (and how far) cells whose
+// predicted classification disagrees at their corners are refined (ALGORITHM.md §3).
+struct EmissionSettings {
+    int caustic = 0, global = 0;  // coarse cells per map
+    int max_bounces = 16;
+    bool refine = false;
+    int split = 2;      // a refined cell becomes split x split children
+    int max_depth = 0;  // deepest subdivision level
+};
+
+// The emission a scene asks for: adaptive mode with adaptive.photons uses the coarse
+// budgets and refines; otherwise the photons.* budgets, uniformly.
+EmissionSettings emission_for(const Scene& scene);
+
 class PhotonTracer {
 public:
     PhotonTracer(ClContext& cl, const DeviceScene& scene, std::vector<abi::Light> lights,
-                 std::vector<abi::CausticTarget> targets, float ray_epsilon);
-    PhotonTraceResult trace(const PhotonSettings& settings, uint32_t seed);
+                 std::vector<abi::CausticTarget> targets, float ray_epsilon,
+                 const std::string& build_options = "");
+    PhotonTraceResult trace(const EmissionSettings& settings, uint32_t seed);
 
 private:
-    void run_batch(abi::EmitBatch batch, const cl::Buffer& targets,
-                   std::vector<abi::Photon>& out, MapStats& stats);
+    // Traces the coarse grid_x * grid_y cells of one batch and, level by level, the
+    // children of the cells the kernel queued for refinement.
+    void run_batch(abi::EmitBatch batch, int grid_x, int grid_y, const EmissionSettings& es,
+                   const cl::Buffer& targets, std::vector<abi::Photon>& out,
+                   MapStats& stats);
+    // One kernel launch over `cells`; appends the stored photons (in path order) and
+    // returns the queued cells (in path order).
+    std::vector<abi::PhotonCell> launch(abi::EmitBatch b, const std::vector<abi::PhotonCell>& cells,
+                                        const cl::Buffer& targets,
+                                        std::vector<abi::Photon>& out, MapStats& stats);
+    uint32_t next_path_ = 0;
 
     ClContext& cl_;
     const DeviceScene& scene_;

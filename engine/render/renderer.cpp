@@ -80,7 +80,7 @@ RenderResult render(const Scene& scene, ClContext& cl, const RenderOptions& opti
 
     // ---- Step 1: photon tracing ----
     report(0.0, "photons");
-    PhotonTraceResult photons = tracer.trace(scene.photons, scene.seed);
+    PhotonTraceResult photons = tracer.trace(emission_for(scene), scene.seed);
     time["photon_trace"] = photons.seconds;
 
     // ---- Photon maps: the caustic map, and the global photons that carry indirect

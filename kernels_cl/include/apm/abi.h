@@ -107,23 +107,40 @@ typedef struct Photon {
     uint info;        // APM_PHOTON_* bits
 } Photon;
 
+#define APM_PHOTON_EDGE 0x400u              // its emission cell straddled an edge
+
 // One emission batch: the photons of one map from one light (towards one caustic
-// target for the caustic map). Cell i of a grid_x * grid_y stratification of the
-// light's direction domain is photon i.
+// target for the caustic map), as a list of cells of the light's direction domain
+// [0,1)^2 (a coarse grid_x * grid_y stratification, refined where predictions
+// disagree). Each cell is one photon path.
 typedef struct EmitBatch {
     int light;
     int map;            // APM_MAP_*
     int target;         // caustic: index into the caustic target array; global: -1
-    int grid_x;
-    int grid_y;
-    int first_path;     // global path id of cell 0 (for the deterministic order)
+    int num_cells;      // cells in this launch
+    int coarse_cells;   // cells of the coarse grid (the caustic balance weight)
+    int refine;         // 1: predict at the cell's corners, queue disagreeing cells
     uint seed;
     int max_bounces;
     int num_targets;    // caustic targets (for the balance weight)
     int capacity;       // photon buffer capacity
     float ray_epsilon;
-    float power_scale;  // global: light power / cells; caustic: 1 / cells of this target
+    float power_scale;  // global: pi A (area) or 4 pi (point), times the cell's measure
+    int queue_capacity; // refinement queue capacity
+    int max_depth;      // cells at this depth are never refined
+    int pad0, pad1;
 } EmitBatch;
+
+// One emission cell: a rectangle of the direction domain and the point on the light
+// it emits from (children of a refined cell keep their parent's point, as the
+// paper's neighbouring photons do: they vary PN = PL + VD at a fixed PL).
+typedef struct PhotonCell {
+    float u0, v0;        // corner of the direction rectangle in [0,1)^2
+    float du, dv;        // its size
+    float pos_u, pos_v;  // emission point on the light in [0,1)^2; < 0: draw one
+    uint path;           // unique id: random stream and deterministic order
+    int depth;           // subdivision level (0: coarse)
+} PhotonCell;
 
 // A caustic target: a bounding sphere of one specular object.
 typedef struct CausticTarget {
