@@ -120,9 +120,9 @@ __kernel void Probe_Offsets(__global const float* in, __global float* out) {
 #define PROBE_HIT_DUALS 19
 
 // in per item (28 floats): s (3), o0 (3), d0 (3), Jo (9, row-major), Jd (9), prim index.
-// The ray is o = o0 + Jo s, d = normalize(d0 + Jd s). Out: q0, q1, q2 (Footprint_Prim's
-// smooth quantities), t, u, v, x (3), n (3), reflected d (3), refracted d (3), fresnel;
-// flags: hit, tir.
+// The ray is o = o0 + Jo s, d = normalize(d0 + Jd s). Out: the smooth quantities (sphere:
+// b, c, disc; planar: t, u, v, hit or miss), then at a hit t, u, v, x (3), n (3), reflected
+// d (3), refracted d (3), fresnel; flags: hit, tir.
 __kernel void Probe_Intersect(__global const Prim* prims, __global const float* in,
                               float ior, __global float* out, __global int* flags, int n) {
     int i = get_global_id(0);
@@ -145,10 +145,13 @@ __kernel void Probe_Intersect(__global const Prim* prims, __global const float* 
     ray.tmax = INFINITY;
     int pi = (int)q[27];
     __global const Prim* p = prims + pi;
-    Offsets none = Offsets_Pixel(false);
-    float8 t8;
     Dual q0, q1, q2;
-    Footprint_Prim(p, &ray, &none, &t8, &q0, &q1, &q2);
+    if (p->type == APM_PRIM_SPHERE) {
+        DSphere_Terms(p, &ray, &q0, &q1);
+        q2 = Dual_Sqr(q0) - q1;
+    } else {
+        DPlanar_Eval(p, &ray, &q0, &q1, &q2);
+    }
     __global float* w = out + (size_t)i * PROBE_HIT_DUALS * 10;
     Dual_Store(q0, w);
     Dual_Store(q1, w + 10);

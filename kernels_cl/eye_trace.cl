@@ -4,6 +4,7 @@
 // is accumulated as emission.
 #include "apm/bvh.h"
 #include "apm/camera.h"
+#include "apm/footprint.h"
 #include "apm/material.h"
 
 #define APM_EYE_STACK 16
@@ -12,6 +13,32 @@ typedef struct EyeBranch {
     float3 o, d, throughput;
     int depth;
 } EyeBranch;
+
+// ---- Adaptive anti-aliasing (ALGORITHM.md section 4, steps 2.1-2.2) ----
+// One work-item per pixel of the tile: the ray through the pixel centre, with
+// derivatives with respect to the image-plane coordinates, through its specular chain;
+// its classification predicted at the pixel's corners (and edge midpoints). side[i] = n
+// where any prediction differs (supersample), else 1 (the centre alone). Both branches
+// of a dielectric are checked: the all-refracted and the all-reflected chain.
+__kernel void Eye_Classify(__global const BvhNode* nodes, __global const Prim* prims,
+                           __global const Material* materials,
+                           __global const Camera* camera, EyeParams params,
+                           __global int* side) {
+    int i = get_global_id(0);
+    if (i >= params.num_pixels) return;
+    int pixel = params.first_pixel + i;
+    float x = (float)(pixel % camera->width) + 0.5f;
+    float y = (float)(pixel / camera->width) + 0.5f;
+    SceneRef s = {nodes, prims};
+    Offsets o = Offsets_Pixel(params.aa_midpoints != 0);
+    DRay ray = DRay_Camera(camera, x, y);
+    int hops = params.max_specular_depth + 1;
+    PathPrediction p = Predict_Path(s, materials, ray, &o, hops, params.ray_epsilon, ~0u);
+    uint disagree = p.disagree;
+    if (!disagree && p.length > 1)
+        disagree |= Predict_Path(s, materials, ray, &o, hops, params.ray_epsilon, 0u).disagree;
+    side[i] = disagree ? params.aa_n : 1;
+}
 
 // One work-item per sub-sample of the tile. sample_pixel[s] is its pixel;
 // sample_sub[s] = sub-sample index | (side << 16): a supersampled pixel has side = n

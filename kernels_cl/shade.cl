@@ -1,11 +1,14 @@
 // Step 2, direct light: for each recorded shading point, the light arriving from every
-// light source, with m stratified shadow-ray samples over each area light.
+// light source. An area light gets m stratified shadow-ray samples (conventional, or
+// where the adaptive shade/shadow/highlight predictions disagree) or one evaluation at
+// its centre (adaptive, where they all agree: eq. 3.14 of the paper).
 #include "apm/bvh.h"
+#include "apm/footprint.h"
 #include "apm/material.h"
 
 APM_INLINE float3 Light_Direct(SceneRef s, __global const Light* light,
                                __global const Material* m, float3 x, float3 n, float3 wo,
-                               EyeParams params, Rng* rng, int* rays) {
+                               EyeParams params, Rng* rng, int* rays, int* decision) {
     float3 sum = (float3)(0.0f);
     if (light->type == APM_LIGHT_POINT) {
         float3 to_l = F3(light->p0) - x;
@@ -21,6 +24,24 @@ APM_INLINE float3 Light_Direct(SceneRef s, __global const Light* light,
     }
     float3 ln = F3(light->n), p0 = F3(light->p0), e1 = F3(light->e1), e2 = F3(light->e2);
     int lx = params.light_samples_x, ly = params.light_samples_y;
+    if (params.adaptive_light) {
+        // ---- The three tests at the light's centre, predicted at its 8 points ----
+        LightPrediction lp = Predict_AreaLight(s, light, m, x, n, wo,
+                                               params.highlight_threshold, 0.0f);
+        ++*rays;
+        *decision |= (lp.shade_diff ? APM_DECIDE_SHADE : 0) |
+                     (lp.shadow_diff ? APM_DECIDE_SHADOW : 0) |
+                     (lp.highlight_diff ? APM_DECIDE_HIGHLIGHT : 0);
+        if (!(lp.shade_diff | lp.shadow_diff | lp.highlight_diff)) {
+            if (!lp.shade || lp.shadow) return sum;  // in shade or shadow: no light
+            float3 to_l = p0 + 0.5f * (e1 + e2) - x;
+            float d2 = dot(to_l, to_l);
+            float3 wi = to_l * rsqrt(d2);
+            float g = dot(n, wi) * -dot(ln, wi) / d2;
+            return Material_Brdf(m, n, wo, wi) * F3(light->radiance) * (g * light->area);
+        }
+    }
+    if (lx * ly > 1) *decision |= APM_DECIDE_OVERSAMPLED;
     for (int j = 0; j < ly; ++j) {
         for (int i = 0; i < lx; ++i) {
             float u = ((float)i + Rng_Next(rng)) / (float)lx;
@@ -47,7 +68,7 @@ __kernel void Shade_Direct(__global const BvhNode* nodes, __global const Prim* p
                            __global const Light* lights, EyeParams params,
                            __global const HitRecord* hits,
                            __global const int* hit_counts, __global float* direct,
-                           __global volatile int* rays) {
+                           __global int* decisions, __global volatile int* rays) {
     int slot = get_global_id(0);
     if (slot >= params.num_samples * params.max_hits) return;
     int sample = slot / params.max_hits;
@@ -59,9 +80,10 @@ __kernel void Shade_Direct(__global const BvhNode* nodes, __global const Prim* p
     float3 x = F3(r.position), n = F3(r.normal), wo = F3(r.wo);
     __global const Material* m = materials + r.material;
     float3 sum = (float3)(0.0f);
-    int traced = 0;
+    int traced = 0, decision = 0;
     for (int l = 0; l < params.num_lights; ++l)
-        sum += Light_Direct(s, lights + l, m, x, n, wo, params, &rng, &traced);
+        sum += Light_Direct(s, lights + l, m, x, n, wo, params, &rng, &traced, &decision);
     vstore3(sum * F3(r.weight), slot, direct);
+    decisions[slot] = decision;
     atomic_add(rays, traced);
 }

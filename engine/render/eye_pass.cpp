@@ -4,11 +4,17 @@
 
 namespace apm {
 
-EyePass::EyePass(ClContext& cl, const DeviceScene& scene, const Scene& s, float eps)
-    : cl_(cl),
-      scene_(scene),
-      eye_(cl.build("eye_trace.cl"), "Eye_Trace"),
-      shade_(cl.build("shade.cl"), "Shade_Direct") {
+EyePass::EyePass(ClContext& cl, const DeviceScene& scene, const Scene& s, float eps,
+                 const std::string& options)
+    : cl_(cl), scene_(scene) {
+    cl::Program eye = cl.build("eye_trace.cl", options);
+    classify_ = cl::Kernel(eye, "Eye_Classify");
+    eye_ = cl::Kernel(eye, "Eye_Trace");
+    shade_ = cl::Kernel(cl.build("shade.cl", options), "Shade_Direct");
+    const bool adaptive = s.mode == Mode::Adaptive;
+    params_.adaptive_light = adaptive && s.adaptive.light;
+    params_.aa_midpoints = s.adaptive.aa_midpoints;
+    params_.highlight_threshold = s.adaptive.highlight_threshold;
     params_.aa_n = s.sampling.aa;
     params_.max_hits = kMaxHits;
     params_.max_specular_depth = s.sampling.max_specular_depth;
@@ -19,6 +25,25 @@ EyePass::EyePass(ClContext& cl, const DeviceScene& scene, const Scene& s, float 
     int side = static_cast<int>(std::lround(std::sqrt(s.sampling.light_samples)));
     params_.light_samples_x = side;
     params_.light_samples_y = s.sampling.light_samples / side;
+}
+
+std::vector<int> EyePass::classify(int first_pixel, int num_pixels) {
+    abi::EyeParams p = params_;
+    p.first_pixel = first_pixel;
+    p.num_pixels = num_pixels;
+    cl::Buffer side(cl_.context(), CL_MEM_WRITE_ONLY, num_pixels * sizeof(int));
+    int a = 0;
+    classify_.setArg(a++, scene_.nodes);
+    classify_.setArg(a++, scene_.prims);
+    classify_.setArg(a++, scene_.materials);
+    classify_.setArg(a++, scene_.camera);
+    classify_.setArg(a++, p);
+    classify_.setArg(a++, side);
+    cl_.queue().enqueueNDRangeKernel(classify_, cl::NullRange, global_range(num_pixels),
+                                     cl::NDRange(kLocalSize));
+    std::vector<int> out;
+    read_back(cl_, side, out, num_pixels);
+    return out;
 }
 
 void EyePass::run(int first_pixel, const std::vector<int>& side, TileResult& out) {
@@ -45,6 +70,7 @@ void EyePass::run(int first_pixel, const std::vector<int>& side, TileResult& out
     cl::Buffer counts(ctx, CL_MEM_READ_WRITE, samples * sizeof(int));
     cl::Buffer emission(ctx, CL_MEM_WRITE_ONLY, samples * 3 * sizeof(float));
     cl::Buffer direct(ctx, CL_MEM_WRITE_ONLY, slots * 3 * sizeof(float));
+    cl::Buffer decisions(ctx, CL_MEM_WRITE_ONLY, slots * sizeof(int));
     int zero[2] = {0, 0};
     cl::Buffer rays(ctx, CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sizeof(zero), zero);
 
@@ -75,6 +101,7 @@ void EyePass::run(int first_pixel, const std::vector<int>& side, TileResult& out
     shade_.setArg(a++, hits);
     shade_.setArg(a++, counts);
     shade_.setArg(a++, direct);
+    shade_.setArg(a++, decisions);
     shade_.setArg(a++, shadow_rays);
     q.enqueueNDRangeKernel(shade_, cl::NullRange, global_range(slots),
                            cl::NDRange(kLocalSize));
@@ -86,6 +113,7 @@ void EyePass::run(int first_pixel, const std::vector<int>& side, TileResult& out
     read_back(cl_, counts, out.hit_counts, samples);
     read_back(cl_, emission, out.emission, samples * 3);
     read_back(cl_, direct, out.direct, slots * 3);
+    read_back(cl_, decisions, out.decisions, slots);
     int n = 0;
     q.enqueueReadBuffer(rays, CL_TRUE, 0, sizeof(int), &n);
     out.eye_rays = n;

@@ -18,6 +18,7 @@ struct TileResult {
     std::vector<int> hit_counts;       // valid slots per sub-sample
     std::vector<float> emission;       // RGB per sub-sample (weighted)
     std::vector<float> direct;         // RGB per slot (weighted)
+    std::vector<int> decisions;        // APM_DECIDE_* bits per slot
     long long eye_rays = 0, shadow_rays = 0;
 };
 
@@ -25,8 +26,12 @@ class EyePass {
 public:
     static constexpr int kMaxHits = 8;
 
+    // build_options: the -D knobs (the dual order) for the kernels.
     EyePass(ClContext& cl, const DeviceScene& scene, const Scene& settings,
-            float ray_epsilon);
+            float ray_epsilon, const std::string& build_options);
+    // Adaptive AA: side[i] = n where the classification prediction of pixel
+    // first_pixel + i disagrees, else 1.
+    std::vector<int> classify(int first_pixel, int num_pixels);
     // side[i] = n (n x n sub-samples) or 1 (the centre only) for pixel first_pixel + i.
     void run(int first_pixel, const std::vector<int>& side, TileResult& out);
 
@@ -34,7 +39,7 @@ private:
     ClContext& cl_;
     const DeviceScene& scene_;
     abi::EyeParams params_{};
-    cl::Kernel eye_, shade_;
+    cl::Kernel classify_, eye_, shade_;
 };
 
 }  // namespace apm

@@ -1,5 +1,7 @@
 #include "engine/render/renderer.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -74,8 +76,9 @@ RenderResult render(const Scene& scene, ClContext& cl, const RenderOptions& opti
 
     // ---- Kernel programs (PoCL compiles to bitcode here, machine code at first launch) ----
     auto t = Clock::now();
-    PhotonTracer tracer(cl, dev, cs.lights, cs.caustic_targets, cs.ray_epsilon);
-    EyePass eye(cl, dev, scene, cs.ray_epsilon);
+    const std::string knobs = fmt::format("-DPARAM_DUAL_ORDER={}", scene.adaptive.order);
+    PhotonTracer tracer(cl, dev, cs.lights, cs.caustic_targets, cs.ray_epsilon, knobs);
+    EyePass eye(cl, dev, scene, cs.ray_epsilon, knobs);
     time["kernel_build"] = since(t);
 
     // ---- Step 1: photon tracing ----
@@ -103,14 +106,25 @@ RenderResult render(const Scene& scene, ClContext& cl, const RenderOptions& opti
     Frame& fr = result.frame;
     fr.resize(W, H);
     const int tile = std::max(256, 65536 / (scene.sampling.aa * scene.sampling.aa));
-    long long eye_rays = 0, shadow_rays = 0;
-    std::vector<char> shaded(total, 0);
+    const bool adaptive_aa = scene.mode == Mode::Adaptive && scene.adaptive.aa &&
+                             scene.sampling.aa > 1;
+    long long eye_rays = 0, shadow_rays = 0, aa_supersampled = 0, light_oversampled = 0;
+    // Per pixel: shading points, and how many were light-oversampled for each reason.
+    std::vector<int> points(total, 0), oversampled(total, 0), by_shade(total, 0),
+        by_shadow(total, 0), by_highlight(total, 0);
     TileResult tr;
     double kernel_s = 0;
     for (int first = 0; first < total; first += tile) {
         int count = std::min(tile, total - first);
         auto tk = Clock::now();
-        std::vector<int> side(count, scene.sampling.aa);
+        std::vector<int> side = adaptive_aa ? eye.classify(first, count)
+                                            : std::vector<int>(count, scene.sampling.aa);
+        if (adaptive_aa) eye_rays += count;  // the centre rays with derivatives
+        for (int i = 0; i < count; ++i) {
+            const bool split = side[i] > 1;
+            fr.refine_aa[first + i] = split ? 1.0f : 0.0f;
+            aa_supersampled += split;
+        }
         eye.run(first, side, tr);
         kernel_s += since(tk);
         eye_rays += tr.eye_rays;
@@ -137,7 +151,12 @@ RenderResult render(const Scene& scene, ClContext& cl, const RenderOptions& opti
                                  Vec3(a.x, a.y, a.z) * std::numbers::inv_pi_v<float>;
                         caustic = caustic + w * caustic_map.irradiance(x, n, est);
                         ind = ind + w * indirect_map.irradiance(x, n, est);
-                        shaded[pixel] = 1;
+                        const int d = tr.decisions[slot];
+                        ++points[pixel];
+                        oversampled[pixel] += (d & APM_DECIDE_OVERSAMPLED) != 0;
+                        by_shade[pixel] += (d & APM_DECIDE_SHADE) != 0;
+                        by_shadow[pixel] += (d & APM_DECIDE_SHADOW) != 0;
+                        by_highlight[pixel] += (d & APM_DECIDE_HIGHLIGHT) != 0;
                     }
                 }
                 for (int c = 0; c < 3; ++c) {
@@ -156,16 +175,22 @@ RenderResult render(const Scene& scene, ClContext& cl, const RenderOptions& opti
     time["eye_kernels"] = kernel_s;
     time["gathers"] = time["eye_pass"].get<double>() - kernel_s;
 
-    // ---- Decisions: in conventional mode every pixel is supersampled and every
-    // shading point samples each area light m times ----
-    const bool aa = scene.sampling.aa > 1;
-    const bool light_m = scene.sampling.light_samples > 1 && !scene.area_lights.empty();
-    long long light_oversampled = 0;
+    // ---- Decision maps: the fraction of each pixel's shading points that were
+    // light-oversampled for each reason. Conventional mode oversamples everywhere
+    // without a reason: all three maps hold the oversampled fraction there. ----
+    const bool adaptive_light = scene.mode == Mode::Adaptive && scene.adaptive.light;
     for (int p = 0; p < total; ++p) {
-        fr.refine_aa[p] = aa ? 1.0f : 0.0f;
-        float lo = (light_m && shaded[p]) ? 1.0f : 0.0f;
-        fr.refine_shade[p] = fr.refine_shadow[p] = fr.refine_highlight[p] = lo;
-        light_oversampled += shaded[p] && light_m;
+        light_oversampled += oversampled[p] > 0;
+        if (points[p] == 0) continue;
+        const float inv = 1.0f / static_cast<float>(points[p]);
+        if (adaptive_light) {
+            fr.refine_shade[p] = by_shade[p] * inv;
+            fr.refine_shadow[p] = by_shadow[p] * inv;
+            fr.refine_highlight[p] = by_highlight[p] * inv;
+        } else {
+            fr.refine_shade[p] = fr.refine_shadow[p] = fr.refine_highlight[p] =
+                oversampled[p] * inv;
+        }
     }
     photon_density(cs.camera, photons.caustic, fr.photon_density);
     photon_density(cs.camera, photons.global, fr.photon_density);
@@ -189,7 +214,7 @@ RenderResult render(const Scene& scene, ClContext& cl, const RenderOptions& opti
     st["photons"]["map_bytes"] = caustic_map.memory_bytes() + indirect_map.memory_bytes();
     st["pixels"] = {{"total", total},
                     {"light_oversampled", light_oversampled},
-                    {"aa_supersampled", aa ? total : 0}};
+                    {"aa_supersampled", aa_supersampled}};
     st["rays"] = {{"eye", eye_rays},
                   {"shadow", shadow_rays},
                   {"photon", photons.global_stats.rays + photons.caustic_stats.rays}};

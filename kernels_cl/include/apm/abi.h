@@ -164,7 +164,17 @@ typedef struct EyeParams {
     int light_samples_x;  // m = light_samples_x * light_samples_y stratified samples
     int light_samples_y;
     int num_samples;  // sub-samples in this tile (sum over its pixels)
+    int adaptive_light;  // 1: m samples only where a light test's prediction disagrees
+    int aa_midpoints;    // 1: AA predicts at the pixel's edge midpoints too
+    float highlight_threshold;  // Phong lobe value, relative to its peak
+    int pad;
 } EyeParams;
+
+// Shade_Direct's decision per shading point (bits of an int per hit-record slot).
+#define APM_DECIDE_SHADE 1       // the shade (attached shadow) prediction disagreed
+#define APM_DECIDE_SHADOW 2      // the cast-shadow prediction disagreed
+#define APM_DECIDE_HIGHLIGHT 4   // the highlight prediction disagreed
+#define APM_DECIDE_OVERSAMPLED 8 // an area light was sampled m > 1 times
 
 // A diffuse or glossy shading point reached by an eye path.
 typedef struct HitRecord {

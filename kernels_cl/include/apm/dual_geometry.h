@@ -52,13 +52,27 @@ APM_INLINE DRay DRay_Camera(__global const Camera* c, float x, float y) {
 
 // ---- The smooth quantities that decide hit or miss ----
 // They are defined whether the centre ray hits or misses, so that their expansion predicts
-// a neighbour's hit from a centre miss (ALGORITHM.md section 2).
+// a neighbour's hit from a centre miss (ALGORITHM.md section 2). The terms below are
+// polynomial in the ray (origin, direction); the decisions (disc >= 0, t in range, (u, v)
+// inside) are rational or quadratic in them and are evaluated exactly, per offset, from
+// the terms' predictions (footprint.h). Expanding t, u, v themselves would expand a
+// rational function with a pole where the ray is parallel to the plane: after a curved
+// mirror the second-order expansion then overshoots into false hits (measured: 3x the
+// false alarms; see python/tests/test_dual_predict.py).
 
-// Sphere: |o + t d - c|^2 = r^2 with unit d has the roots t = -b +- sqrt(disc).
-APM_INLINE void DSphere_Eval(__global const Prim* p, const DRay* ray, Dual* b, Dual* disc) {
+// Sphere: |o + t d - centre|^2 = r^2 with unit d: b = (o - centre).d,
+// c = |o - centre|^2 - r^2, roots t = -b +- sqrt(b^2 - c).
+APM_INLINE void DSphere_Terms(__global const Prim* p, const DRay* ray, Dual* b, Dual* c) {
     DVec3 oc = DVec3_AddF(ray->o, -F3(p->p0));
     *b = DVec3_Dot(oc, ray->d);
-    *disc = Dual_Sqr(*b) - Dual_AddF(DVec3_Dot(oc, oc), -p->e1.y);
+    *c = Dual_AddF(DVec3_Dot(oc, oc), -p->e1.y);
+}
+
+// b and the discriminant b^2 - c.
+APM_INLINE void DSphere_Eval(__global const Prim* p, const DRay* ray, Dual* b, Dual* disc) {
+    Dual c;
+    DSphere_Terms(p, ray, b, &c);
+    *disc = Dual_Sqr(*b) - c;
 }
 
 // geometry.h's root rule: the nearer root if beyond tmin, else the farther one.
@@ -83,26 +97,46 @@ APM_INLINE Dual DSphere_T(Dual b, Dual disc, float tmin) {
 // normal; float round-off on a unit direction is ~1e-7).
 #define APM_PLANAR_MIN_COS 1e-9f
 
-// Quad/triangle: distance t to the plane and the parameters (u, v) of o + t d in the frame
-// p0 + u e1 + v e2 (the values of geometry.h's Moller-Trumbore up to round-off). Rational
-// in the ray, hence smooth across every edge; a ray parallel to the plane gets t = -1.
-APM_INLINE void DPlanar_Eval(__global const Prim* p, const DRay* ray, Dual* t, Dual* u,
-                             Dual* v) {
+// Quad/triangle p0 + u e1 + v e2 with unit normal n: the plane distance t = num / den and
+// the parameters u = pu + t du, v = pv + t dv of o + t d, where (a1, a2 the dual basis of
+// e1, e2 in the plane) num = (p0 - o).n, den = d.n, pu = (o - p0).a1, du = d.a1, and the
+// same with a2 for v. All six are linear in the ray.
+typedef struct DPlanarTerms {
+    Dual num, den, pu, du, pv, dv;
+} DPlanarTerms;
+
+APM_INLINE DPlanarTerms DPlanar_Terms(__global const Prim* p, const DRay* ray) {
     float3 n = F3(p->n), e1 = F3(p->e1), e2 = F3(p->e2);
-    Dual dn = DVec3_DotF(ray->d, n);
-    if (fabs(dn.s0) < APM_PLANAR_MIN_COS) {
-        *t = Dual_Const(-1.0f);
-        *u = *v = Dual_Const(-1.0f);
-        return;
-    }
     // Dual basis of the plane: a1.e1 = a2.e2 = 1, a1.e2 = a2.e1 = 0.
     float3 c1 = cross(e2, n), c2 = cross(n, e1);
     float3 a1 = c1 / dot(e1, c1), a2 = c2 / dot(e2, c2);
     DVec3 po = DVec3_AddF(ray->o, -F3(p->p0));
-    *t = Dual_Div(-DVec3_DotF(po, n), dn);
-    DVec3 r = DVec3_Add(po, DVec3_MulD(ray->d, *t));  // hit point - p0
-    *u = DVec3_DotF(r, a1);
-    *v = DVec3_DotF(r, a2);
+    DPlanarTerms k;
+    k.num = -DVec3_DotF(po, n);
+    k.den = DVec3_DotF(ray->d, n);
+    k.pu = DVec3_DotF(po, a1);
+    k.du = DVec3_DotF(ray->d, a1);
+    k.pv = DVec3_DotF(po, a2);
+    k.dv = DVec3_DotF(ray->d, a2);
+    return k;
+}
+
+// t, u, v with derivatives (the values of geometry.h's Moller-Trumbore up to round-off);
+// a ray parallel to the plane gets t = u = v = -1.
+APM_INLINE void DPlanar_FromTerms(const DPlanarTerms* k, Dual* t, Dual* u, Dual* v) {
+    if (fabs(k->den.s0) < APM_PLANAR_MIN_COS) {
+        *t = *u = *v = Dual_Const(-1.0f);
+        return;
+    }
+    *t = Dual_Div(k->num, k->den);
+    *u = k->pu + Dual_Mul(*t, k->du);
+    *v = k->pv + Dual_Mul(*t, k->dv);
+}
+
+APM_INLINE void DPlanar_Eval(__global const Prim* p, const DRay* ray, Dual* t, Dual* u,
+                             Dual* v) {
+    DPlanarTerms k = DPlanar_Terms(p, ray);
+    DPlanar_FromTerms(&k, t, u, v);
 }
 
 APM_INLINE bool Planar_Inside(float u, float v, bool quad) {

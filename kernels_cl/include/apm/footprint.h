@@ -30,6 +30,10 @@ typedef struct Beam {
     float3 inv_fast;      // 1 / largest direction (straddle: 1 / largest positive)
     float3 inv_slow;      // 1 / smallest direction (straddle: 1 / largest negative's size)
     int3 neg, straddle;   // -1 where set
+    // Length of each offset's predicted direction (1 in unused lanes): a first-order
+    // prediction of a unit vector is longer than 1 by up to ~|J d|^2 / 2, and plane
+    // distances along it are rescaled by it so that every t is a distance.
+    float8 dlen;
 } Beam;
 
 // The centre ray and the offsets' predicted rays (predicted origin, normalised predicted
@@ -43,6 +47,7 @@ APM_INLINE Beam Beam_Make(const DRay* ray, const Offsets* o) {
     float8 dx = Dual_PredictAt(ray->d.x, o), dy = Dual_PredictAt(ray->d.y, o),
            dz = Dual_PredictAt(ray->d.z, o);
     float8 il = rsqrt(fmax(dx * dx + dy * dy + dz * dz, 1e-30f));
+    float8 dlen = select((float8)(1.0f), 1.0f / il, used);
     dx = select((float8)(dc.x), dx * il, used);
     dy = select((float8)(dc.y), dy * il, used);
     dz = select((float8)(dc.z), dz * il, used);
@@ -68,6 +73,7 @@ APM_INLINE Beam Beam_Make(const DRay* ray, const Offsets* o) {
     float3 fast = select(dhi, -dlo, b.neg), slow = select(dlo, -dhi, b.neg);
     b.inv_fast = 1.0f / fast;
     b.inv_slow = select(1.0f / slow, 1.0f / -dlo, b.straddle);
+    b.dlen = dlen;
     return b;
 }
 
@@ -94,28 +100,51 @@ APM_INLINE bool Box_HitBeam(__global const BvhNode* node, const Beam* b, float t
 }
 
 // ---- Primitives on a dual ray ----
-// The centre's distance (INFINITY: no hit beyond tmin) and, in *t8, the predicted distance
-// at each offset (INFINITY: predicted miss). q0..q2 keep the smooth quantities (sphere: b,
-// disc; planar: t, u, v) for the centre hit's derivatives.
+// One primitive: returns the centre's distance (INFINITY: no hit beyond tmin) and writes
+// in *t8 the predicted distance at each offset (INFINITY: predicted miss). The terms of
+// dual_geometry.h are predicted per offset and the decision is evaluated exactly from
+// them; dlen is Beam.dlen. Only when the centre's distance is below `best` are its t, u, v
+// with derivatives written to *hit (so the any-hit test, best = -INFINITY, computes none).
 APM_INLINE float Footprint_Prim(__global const Prim* p, const DRay* ray, const Offsets* o,
-                                float8* t8, Dual* q0, Dual* q1, Dual* q2) {
+                                float8 dlen, float best, float8* t8, DHit* hit) {
     float tmin = ray->tmin;
     float tc;
     if (p->type == APM_PRIM_SPHERE) {
-        DSphere_Eval(p, ray, q0, q1);
-        float8 b8 = Dual_PredictAt(*q0, o), d8 = Dual_PredictAt(*q1, o);
+        Dual b, c;
+        DSphere_Terms(p, ray, &b, &c);
+        float8 b8 = Dual_PredictAt(b, o);
+        float8 d8 = b8 * b8 - Dual_PredictAt(c, o);
         float8 r8 = Sphere_Root8(b8, d8, tmin);
         *t8 = select((float8)(INFINITY), r8, (d8 >= 0.0f) & (r8 > tmin));
-        tc = q1->s0 >= 0.0f ? Sphere_Root(q0->s0, q1->s0, tmin) : -1.0f;
-    } else {
-        bool quad = p->type == APM_PRIM_QUAD;
-        DPlanar_Eval(p, ray, q0, q1, q2);
-        float8 tt = Dual_PredictAt(*q0, o);
-        int8 in = Planar_Inside8(Dual_PredictAt(*q1, o), Dual_PredictAt(*q2, o), quad);
-        *t8 = select((float8)(INFINITY), tt, in & (tt > tmin));
-        tc = Planar_Inside(q1->s0, q2->s0, quad) ? q0->s0 : -1.0f;
+        float disc = b.s0 * b.s0 - c.s0;
+        tc = disc >= 0.0f ? Sphere_Root(b.s0, disc, tmin) : -1.0f;
+        tc = tc > tmin ? tc : INFINITY;
+        if (tc < best) {
+            hit->t = DSphere_T(b, Dual_Sqr(b) - c, tmin);
+            hit->u = hit->v = Dual_Const(0.0f);
+        }
+        return tc;
     }
-    return tc > tmin ? tc : INFINITY;
+    bool quad = p->type == APM_PRIM_QUAD;
+    DPlanarTerms k = DPlanar_Terms(p, ray);
+    // The predicted den, du, dv are those of the predicted (not unit) direction: tp is the
+    // parameter along it, which (u, v) need; tp * dlen is the distance.
+    float8 den8 = Dual_PredictAt(k.den, o);
+    float8 tp = Dual_PredictAt(k.num, o) / den8;
+    float8 u8 = Dual_PredictAt(k.pu, o) + tp * Dual_PredictAt(k.du, o);
+    float8 v8 = Dual_PredictAt(k.pv, o) + tp * Dual_PredictAt(k.dv, o);
+    float8 tt = tp * dlen;
+    int8 ok = Planar_Inside8(u8, v8, quad) & (tt > tmin) &
+              (fabs(den8) >= APM_PLANAR_MIN_COS * dlen);
+    *t8 = select((float8)(INFINITY), tt, ok);
+    tc = INFINITY;
+    if (fabs(k.den.s0) >= APM_PLANAR_MIN_COS) {
+        float t = k.num.s0 / k.den.s0;
+        if (t > tmin && Planar_Inside(k.pu.s0 + t * k.du.s0, k.pv.s0 + t * k.dv.s0, quad))
+            tc = t;
+    }
+    if (tc < best) DPlanar_FromTerms(&k, &hit->t, &hit->u, &hit->v);
+    return tc;
 }
 
 // ---- Closest hit with the footprint ----
@@ -157,19 +186,10 @@ APM_INLINE Footprint Footprint_Closest(SceneRef s, const DRay* ray, const Offset
                     int pi = n->offset + i;
                     __global const Prim* p = s.prims + pi;
                     float8 t8;
-                    Dual q0, q1, q2;
-                    float tc = Footprint_Prim(p, ray, o, &t8, &q0, &q1, &q2);
+                    float tc = Footprint_Prim(p, ray, o, beam.dlen, best, &t8, &f.hit);
                     if (tc < best) {
                         best = tc;
                         f.hit.prim = pi;
-                        if (p->type == APM_PRIM_SPHERE) {
-                            f.hit.t = DSphere_T(q0, q1, ray->tmin);
-                            f.hit.u = f.hit.v = Dual_Const(0.0f);
-                        } else {
-                            f.hit.t = q0;
-                            f.hit.u = q1;
-                            f.hit.v = q2;
-                        }
                     }
                     int8 closer = t8 < f.t;
                     f.t = select(f.t, t8, closer);
@@ -226,6 +246,7 @@ APM_INLINE ShadowFootprint Footprint_Occluded(SceneRef s, DVec3 from, DVec3 to,
     float8 tmax8 = select((float8)(0.0f), Dual_PredictAt(len, o) * (1.0f - 1e-4f), used);
     uint all = Offsets_Mask(o);
     int8 blocked = (int8)(0);
+    DHit unused;
     float cut = fmax(ray.tmax, Lanes_Max(tmax8)) * (1.0f + APM_FOOTPRINT_PAD);
     Beam beam = Beam_Make(&ray, o);
     float3 dc = DVec3_Value(ray.d);
@@ -239,9 +260,8 @@ APM_INLINE ShadowFootprint Footprint_Occluded(SceneRef s, DVec3 from, DVec3 to,
             if (n->count > 0) {
                 for (int i = 0; i < n->count; ++i) {
                     float8 t8;
-                    Dual q0, q1, q2;
-                    float tc = Footprint_Prim(s.prims + n->offset + i, &ray, o, &t8, &q0,
-                                              &q1, &q2);
+                    float tc = Footprint_Prim(s.prims + n->offset + i, &ray, o, beam.dlen,
+                                              -INFINITY, &t8, &unused);
                     r.occluded |= tc < ray.tmax;
                     blocked |= t8 < tmax8;
                 }

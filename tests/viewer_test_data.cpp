@@ -1,0 +1,235 @@
+// The viewer's data side, no X server: loading a render's files, the camera that
+// projects photons, the pixel inspector, the stats rows, the option parsers and the
+// re-render overrides.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "engine/output/writers.h"
+#include "engine/render/compile.h"
+#include "engine/scene/scene.h"
+#include "viewer/core/inspector.h"
+#include "viewer/core/render_data.h"
+#include "viewer/core/rerender.h"
+#include "viewer/core/stats_table.h"
+#include "viewer/core/view_options.h"
+#include "viewer/testing/synthetic.h"
+
+namespace fs = std::filesystem;
+using namespace apm::viewer;
+namespace syn = apm::viewer::testing;
+
+namespace {
+
+constexpr int W = 24, H = 16;
+
+class TempDir {
+public:
+    explicit TempDir(const std::string& name)
+        : path_(fs::temp_directory_path() /
+                ("apm_viewer_" + name + "_" + std::to_string(getpid()))) {
+        fs::remove_all(path_);
+        fs::create_directories(path_);
+    }
+    ~TempDir() { fs::remove_all(path_); }
+    std::string str() const { return path_.string(); }
+
+private:
+    fs::path path_;
+};
+
+std::string cornell() { return std::string(APM_SOURCE_DIR) + "/scenes/cornell.yaml"; }
+
+}  // namespace
+
+TEST(ViewerData, LoadsEveryLayerStatsAndPhotonsOfARender) {
+    TempDir dir("load");
+    auto s = syn::make_synthetic(W, H);
+    std::string exr = syn::write_synthetic(s, dir.str(), "r");
+    RenderData d = load_render(exr);
+    EXPECT_TRUE(d.warnings.empty()) << d.warnings.front();
+    ASSERT_EQ(d.frame.width, W);
+    ASSERT_EQ(d.frame.height, H);
+    for (const auto& l : layers())
+        EXPECT_EQ(d.frame.*l.data, s.frame.*l.data) << l.name;
+    EXPECT_EQ(d.stats, s.stats);
+    EXPECT_EQ(d.caustic.size(), s.caustic.size());
+    EXPECT_EQ(d.global.size(), s.global.size());
+    ASSERT_TRUE(d.camera);
+    EXPECT_EQ(d.projected.size(), syn::synthetic_photons().size());
+    EXPECT_EQ(d.max_photon_depth, 3);
+    EXPECT_EQ(d.max_density, 6.0f);
+    EXPECT_EQ(d.label, "r.exr");
+}
+
+TEST(ViewerData, MissingSideFilesAreWarningsNotErrors) {
+    TempDir dir("missing");
+    auto s = syn::make_synthetic(W, H);
+    std::string exr = syn::write_synthetic(s, dir.str(), "r");
+    apm::OutputPaths p = apm::OutputPaths::from_exr(exr);
+    fs::remove(p.stats);
+    fs::remove(p.photons);
+    RenderData d = load_render(exr);
+    EXPECT_EQ(d.warnings.size(), 2u);
+    EXPECT_FALSE(d.has_stats());
+    EXPECT_FALSE(d.has_photons);
+    EXPECT_FALSE(d.camera);
+    PixelInspection pi = inspect_pixel(d, 1, 1);
+    EXPECT_FALSE(pi.sub_samples);  // unknown without settings
+    EXPECT_THROW(load_render(dir.str() + "/nothing.exr"), LoadError);
+}
+
+TEST(ViewerData, CameraIsTheEnginesCompiledCamera) {
+    apm::Scene scene =
+        apm::load_scene(cornell(), {{"image.width", "150"}, {"image.height", "225"}});
+    apm::CompiledScene cs = apm::compile_scene(scene);
+    auto cam = ViewCamera::from_settings(scene.settings);
+    ASSERT_TRUE(cam);
+    EXPECT_EQ(cam->width, cs.camera.width);
+    EXPECT_EQ(cam->height, cs.camera.height);
+    auto eq = [](apm::Vec3 a, apm::abi::Float3 b) {
+        EXPECT_FLOAT_EQ(a.x, b.x);
+        EXPECT_FLOAT_EQ(a.y, b.y);
+        EXPECT_FLOAT_EQ(a.z, b.z);
+    };
+    eq(cam->origin, cs.camera.origin);
+    eq(cam->forward, cs.camera.forward);
+    eq(cam->right, cs.camera.right);
+    eq(cam->up, cs.camera.up);
+}
+
+TEST(ViewerData, ProjectionInvertsThePixelDirection) {
+    ViewCamera cam = syn::synthetic_camera(W, H);
+    for (float x : {0.25f, 3.5f, 12.0f, 23.75f})
+        for (float y : {0.5f, 7.25f, 15.5f}) {
+            apm::Vec3 p = cam.origin + cam.direction(x, y) * 2.5f;
+            float px, py;
+            ASSERT_TRUE(cam.project(p, px, py));
+            EXPECT_NEAR(px, x, 1e-3);
+            EXPECT_NEAR(py, y, 1e-3);
+            EXPECT_EQ(cam.pixel_of(p), static_cast<int>(y) * W + static_cast<int>(x));
+        }
+    EXPECT_EQ(cam.pixel_of(cam.origin - cam.forward), -1);  // behind
+    EXPECT_FALSE(ViewCamera::from_settings(nlohmann::json::object()));
+}
+
+TEST(ViewerData, InspectorReportsValuesAndRefinementOfAPixel) {
+    auto s = syn::make_synthetic(W, H);
+    RenderData d;
+    d.label = "syn";
+    d.frame = s.frame;
+    d.stats = s.stats;
+    d.caustic = s.caustic;
+    d.global = s.global;
+    d.has_photons = true;
+    prepare(d);
+
+    PixelInspection p = inspect_pixel(d, 1, 1);  // AA, shadow and highlight (0.5)
+    ASSERT_TRUE(p.inside);
+    ASSERT_EQ(p.channels.size(), 17u);
+    EXPECT_EQ(p.value("R"), syn::layer_value(0, 0, 1, 1));
+    EXPECT_EQ(p.value("direct.G"), syn::layer_value(1, 1, 1, 1));
+    EXPECT_EQ(p.value("caustic.B"), syn::layer_value(2, 2, 1, 1));
+    EXPECT_EQ(p.value("indirect.R"), syn::layer_value(3, 0, 1, 1));
+    EXPECT_EQ(p.value("refine.highlight"), 0.5f);
+    EXPECT_EQ(p.value("photons.density"), 1.0f);
+    EXPECT_TRUE(std::isnan(p.value("nope")));
+    EXPECT_TRUE(p.aa_refined);
+    EXPECT_TRUE(p.light_refined);
+    EXPECT_EQ(p.sub_samples, 9);     // sampling.aa = 3, squared
+    EXPECT_EQ(p.light_samples, 16);  // sampling.light_samples
+    EXPECT_EQ(p.reason(), "AA supersampled; light oversampled: shadow, highlight");
+    EXPECT_FALSE(p.neighbours.available);
+    EXPECT_EQ(p.neighbours.message, "not available in this build");
+
+    PixelInspection q = inspect_pixel(d, 10, 1);  // nothing refined
+    EXPECT_FALSE(q.aa_refined);
+    EXPECT_FALSE(q.light_refined);
+    EXPECT_EQ(q.sub_samples, 1);
+    EXPECT_EQ(q.light_samples, 1);
+    EXPECT_EQ(q.reason(), "not refined");
+
+    PixelInspection ph = inspect_pixel(d, 9, 6);
+    EXPECT_EQ(ph.photons_caustic, 2);
+    EXPECT_EQ(ph.photons_max_depth, 3);
+
+    nlohmann::json j = to_json(p);
+    EXPECT_EQ(j["layers"]["direct.G"].get<float>(), syn::layer_value(1, 1, 1, 1));
+    EXPECT_EQ(j["samples"]["sub_samples"], 9);
+    EXPECT_EQ(j["refined"]["light_causes"], nlohmann::json({"shadow", "highlight"}));
+    EXPECT_EQ(j["neighbours"]["available"], false);
+    EXPECT_FALSE(inspect_pixel(d, W, 0).inside);
+}
+
+TEST(ViewerData, StatsRowsFormatTable1) {
+    auto s = syn::make_synthetic(W, H);
+    auto row = [&](const std::string& path) {
+        for (const auto& r : stats_rows())
+            if (r.path == path) return format_row(r, s.stats);
+        return std::string("no row ") + path;
+    };
+    EXPECT_EQ(row("mode"), "adaptive");
+    EXPECT_EQ(row("photons.caustic.emitted"), "5,000");
+    EXPECT_EQ(row("photons.global.emitted"), "100,000");
+    EXPECT_EQ(row("rays.eye"), "1,234,567");
+    EXPECT_EQ(row("pixels.light_oversampled"), "10 (2.6 %)");
+    EXPECT_EQ(row("time_s.total"), "1.500");
+    EXPECT_EQ(row("time_s.bvh"), "-");
+}
+
+TEST(ViewerData, OptionParsers) {
+    auto o = parse_overlays("aa,shadow,photons");
+    ASSERT_EQ(o.size(), 3u);
+    EXPECT_EQ(o[0], Overlay::AA);
+    EXPECT_EQ(o[1], Overlay::Shadow);
+    EXPECT_EQ(o[2], Overlay::Photons);
+    EXPECT_EQ(parse_overlays("all").size(), static_cast<size_t>(kOverlayCount));
+    EXPECT_TRUE(parse_overlays("none").empty());
+    EXPECT_THROW(parse_overlays("aa,edges"), UsageError);
+    EXPECT_EQ(parse_pixel("12,7").x, 12);
+    EXPECT_EQ(parse_pixel("12,7").y, 7);
+    EXPECT_THROW(parse_pixel("12"), UsageError);
+    EXPECT_THROW(parse_pixel("1,x"), UsageError);
+    EXPECT_THROW(parse_size("0x5"), UsageError);
+    ViewerOptions vo;
+    vo.overlays = "aa";
+    vo.opacity = 1;
+    vo.exposure = -2;
+    vo.layer = "refine.shadow";
+    CompositeSettings cs = composite_settings(vo);
+    EXPECT_TRUE(cs.style(Overlay::AA).enabled);
+    EXPECT_FALSE(cs.style(Overlay::Shade).enabled);
+    EXPECT_EQ(cs.style(Overlay::AA).opacity, 1.0f);
+    EXPECT_EQ(cs.exposure, -2.0f);
+    EXPECT_EQ(cs.layer, Layer::RefineShadow);
+    vo.layer = "nope";
+    EXPECT_THROW(composite_settings(vo), UsageError);
+}
+
+TEST(ViewerData, RerenderRepeatsTheRendersSettingsWithTheKnobsChanged) {
+    // A render made with some --set, as its stats record it...
+    apm::Scene first = apm::load_scene(
+        cornell(), {{"image.width", "40"}, {"photons.max_radius", "0.05"}, {"seed", "7"}});
+    const nlohmann::json& settings = first.settings;
+    std::vector<int> values = knob_values(&settings);
+    const auto& knobs = rerender_knobs();
+    ASSERT_EQ(values.size(), knobs.size());
+    nlohmann::json want = settings;
+    for (size_t i = 0; i < knobs.size(); ++i) {
+        if (knobs[i].key == "photons.global") values[i] = 1234;
+        if (knobs[i].key == "mode") values[i] = 1;  // conventional
+    }
+    want["photons"]["global"] = 1234;
+    want["mode"] = "conventional";
+    // ...is loaded again with every setting repeated and two knobs changed.
+    apm::Scene again = apm::load_scene(cornell(), rerender_overrides(&settings, values));
+    EXPECT_EQ(again.settings, want);
+
+    // Without the base only the knobs apply: seed back to the file's.
+    apm::Scene bare = apm::load_scene(cornell(), rerender_overrides(nullptr, values));
+    EXPECT_EQ(bare.settings["seed"], 1);
+    EXPECT_EQ(bare.settings["photons"]["global"], 1234);
+    EXPECT_EQ(knob_yaml(knobs[0], 1), "conventional");
+}

@@ -1,0 +1,326 @@
+// apm-viewer end to end: screenshots under Xvfb with Mesa's software OpenGL, the
+// scripted inspector (--inspect), and renders of the engine, from its CLI and
+// in-process through the re-render job.
+#include <OpenImageIO/imageio.h>
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <set>
+#include <thread>
+
+#include "engine/output/writers.h"
+#include "viewer/core/inspector.h"
+#include "viewer/core/render_data.h"
+#include "viewer/core/rerender.h"
+#include "viewer/testing/synthetic.h"
+
+namespace fs = std::filesystem;
+using namespace apm::viewer;
+namespace syn = apm::viewer::testing;
+
+namespace {
+
+struct Run {
+    int code = -1;
+    std::string out;  // stdout
+};
+
+Run run(const std::string& cmd) {
+    Run r;
+    std::FILE* p = ::popen(cmd.c_str(), "r");
+    if (!p) return r;
+    char buf[4096];
+    size_t n;
+    while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
+    int status = ::pclose(p);
+    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return r;
+}
+
+std::string viewer() { return std::string("'") + APM_VIEWER_EXE + "'"; }
+
+// The viewer under a private X server (software OpenGL), unless one is given.
+std::string under_x(const std::string& args) {
+    std::string xvfb = APM_XVFB_RUN;
+    EXPECT_FALSE(xvfb.empty()) << "xvfb-run not found (Debian package xvfb)";
+    return xvfb + " -a -s '-screen 0 1600x1200x24' " + viewer() + " " + args;
+}
+
+struct Png {
+    int width = 0, height = 0;
+    std::vector<uint8_t> rgb;
+    std::array<int, 3> at(int x, int y) const {
+        const uint8_t* p = &rgb[(static_cast<size_t>(y) * width + x) * 3];
+        return {p[0], p[1], p[2]};
+    }
+};
+
+Png read_png(const std::string& path) {
+    Png img;
+    auto in = OIIO::ImageInput::open(path);
+    if (!in) return img;
+    const auto& spec = in->spec();
+    img.width = spec.width;
+    img.height = spec.height;
+    img.rgb.resize(static_cast<size_t>(img.width) * img.height * 3);
+    in->read_image(0, 0, 0, 3, OIIO::TypeDesc::UINT8, img.rgb.data());
+    in->close();
+    return img;
+}
+
+class TempDir {
+public:
+    explicit TempDir(const std::string& name)
+        : path_(fs::temp_directory_path() /
+                ("apm_viewer_" + name + "_" + std::to_string(getpid()))) {
+        fs::remove_all(path_);
+        fs::create_directories(path_);
+    }
+    ~TempDir() { fs::remove_all(path_); }
+    std::string str() const { return path_.string(); }
+    std::string file(const std::string& name) const { return (path_ / name).string(); }
+
+private:
+    fs::path path_;
+};
+
+// Checks a --no-ui screenshot at `zoom`: the AA overlay colour (opacity 1) exactly
+// on the pixels whose refine.aa is set, the engine's own PNG preview everywhere else.
+void expect_aa_overlay(const Png& shot, const apm::Frame& frame, const Png& preview,
+                       int zoom) {
+    ASSERT_EQ(shot.width, frame.width * zoom);
+    ASSERT_EQ(shot.height, frame.height * zoom);
+    ASSERT_EQ(preview.width, frame.width);
+    const std::array<int, 3> magenta{255, 0, 255};
+    int marked = 0, wrong = 0;
+    for (int y = 0; y < shot.height; ++y)
+        for (int x = 0; x < shot.width; ++x) {
+            const int ix = x / zoom, iy = y / zoom;
+            const bool set = frame.refine_aa[static_cast<size_t>(iy) * frame.width + ix] > 0;
+            const auto want = set ? magenta : preview.at(ix, iy);
+            marked += set;
+            if (shot.at(x, y) != want && ++wrong <= 10)
+                ADD_FAILURE() << "screen pixel " << x << "," << y << " (image " << ix << ","
+                              << iy << ", refine.aa " << (set ? "set" : "0") << ")";
+        }
+    EXPECT_EQ(wrong, 0);
+    EXPECT_GT(marked, 0);
+}
+
+}  // namespace
+
+// ---- Synthetic render with a known refine.aa pattern ----
+
+TEST(ViewerGui, ScreenshotShowsTheAAOverlayExactlyWhereRefineAAIsSet) {
+    TempDir dir("shot");
+    auto s = syn::make_synthetic(40, 28);
+    std::string exr = syn::write_synthetic(s, dir.str(), "r");
+    Png preview = read_png(apm::OutputPaths::from_exr(exr).png);
+    for (int zoom : {1, 3}) {
+        std::string shot = dir.file("shot" + std::to_string(zoom) + ".png");
+        Run r = run(under_x(exr + " --no-ui --overlay aa --opacity 1 --zoom " +
+                            std::to_string(zoom) + " --screenshot " + shot));
+        ASSERT_EQ(r.code, 0);
+        expect_aa_overlay(read_png(shot), s.frame, preview, zoom);
+    }
+}
+
+TEST(ViewerGui, ScreenshotWithPanelsDrawsTheWholeWindow) {
+    TempDir dir("panels");
+    auto s = syn::make_synthetic(40, 28);
+    std::string exr = syn::write_synthetic(s, dir.str(), "r");
+    std::string b = syn::write_synthetic(s, dir.str(), "b");
+    std::string shot = dir.file("ui.png");
+    Run r = run(under_x(exr + " --compare " + b +
+                        " --overlay all --select 5,5 --window 900x600 --screenshot " + shot));
+    ASSERT_EQ(r.code, 0);
+    Png img = read_png(shot);
+    ASSERT_EQ(img.width, 900);
+    ASSERT_EQ(img.height, 600);
+    std::set<std::array<int, 3>> colours;
+    for (int y = 0; y < img.height; y += 3)
+        for (int x = 0; x < img.width; x += 3) colours.insert(img.at(x, y));
+    EXPECT_GT(colours.size(), 20u);  // panels, text and the image: not a blank frame
+}
+
+TEST(ViewerGui, InspectPrintsThePixelsValuesAsJson) {
+    TempDir dir("inspect");
+    auto s = syn::make_synthetic(40, 28);
+    std::string exr = syn::write_synthetic(s, dir.str(), "r");
+    Run r = run(viewer() + " " + exr + " --inspect 1,1");  // no X server needed
+    ASSERT_EQ(r.code, 0);
+    nlohmann::json j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["pixel"]["x"], 1);
+    EXPECT_EQ(j["inside"], true);
+    const char* rgb[3] = {"R", "G", "B"};
+    const char* prefix[4] = {"", "direct.", "caustic.", "indirect."};
+    for (int l = 0; l < 4; ++l)
+        for (int c = 0; c < 3; ++c)
+            EXPECT_EQ(j["layers"][std::string(prefix[l]) + rgb[c]].get<float>(),
+                      syn::layer_value(l, c, 1, 1));
+    EXPECT_EQ(j["layers"]["refine.aa"], 1.0);
+    EXPECT_EQ(j["layers"]["refine.shade"], 0.0);
+    EXPECT_EQ(j["layers"]["refine.shadow"], 1.0);
+    EXPECT_EQ(j["layers"]["refine.highlight"], 0.5);
+    EXPECT_EQ(j["refined"]["aa"], true);
+    EXPECT_EQ(j["refined"]["light_causes"], nlohmann::json({"shadow", "highlight"}));
+    EXPECT_EQ(j["samples"]["sub_samples"], 9);
+    EXPECT_EQ(j["samples"]["light_samples"], 16);
+    EXPECT_EQ(j["neighbours"]["message"], "not available in this build");
+
+    r = run(viewer() + " " + exr + " --inspect 10,1");
+    nlohmann::json k = nlohmann::json::parse(r.out);
+    EXPECT_EQ(k["refined"]["aa"], false);
+    EXPECT_EQ(k["samples"]["sub_samples"], 1);
+    EXPECT_EQ(k["samples"]["light_samples"], 1);
+
+    r = run(viewer() + " " + exr + " --inspect 40,0");
+    EXPECT_EQ(r.code, 1);
+    EXPECT_EQ(nlohmann::json::parse(r.out)["inside"], false);
+    EXPECT_EQ(run(viewer() + " " + exr + " --inspect 4 2>/dev/null").code, 2);
+    EXPECT_EQ(run(viewer() + " " + exr + " --overlay edges --inspect 1,1 2>/dev/null").code, 2);
+}
+
+// ---- A real render of the engine ----
+
+class ViewerEngine : public ::testing::Test {
+protected:
+    static void SetUpTestSuite() {
+        dir_ = new TempDir("engine");
+        exr_ = dir_->file("cornell.exr");
+        std::string cmd = std::string("'") + APM_ENGINE_EXE + "' render '" + APM_SOURCE_DIR +
+                          "/scenes/cornell.yaml' --quiet -o " + exr_ +
+                          " --set image.width=30 --set image.height=45"
+                          " --set photons.global=5000 --set photons.caustic=2000"
+                          " --set sampling.aa=2 --set sampling.light_samples=4";
+        code_ = run(cmd).code;
+    }
+    static void TearDownTestSuite() {
+        delete dir_;
+        dir_ = nullptr;
+    }
+    void SetUp() override { ASSERT_EQ(code_, 0) << "apm-engine render failed"; }
+
+    static TempDir* dir_;
+    static std::string exr_;
+    static int code_;
+};
+TempDir* ViewerEngine::dir_ = nullptr;
+std::string ViewerEngine::exr_;
+int ViewerEngine::code_ = -1;
+
+TEST_F(ViewerEngine, InspectReportsTheEXRsChannels) {
+    auto in = OIIO::ImageInput::open(exr_);
+    ASSERT_TRUE(in);
+    const OIIO::ImageSpec spec = in->spec();
+    std::vector<float> px(static_cast<size_t>(spec.width) * spec.height * spec.nchannels);
+    ASSERT_TRUE(in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, px.data()));
+    in->close();
+    const int x = 17, y = 31;
+    Run r = run(viewer() + " " + exr_ + " --inspect " + std::to_string(x) + "," +
+                std::to_string(y));
+    ASSERT_EQ(r.code, 0);
+    nlohmann::json j = nlohmann::json::parse(r.out);
+    ASSERT_EQ(spec.nchannels, 17);
+    for (int c = 0; c < spec.nchannels; ++c) {
+        const std::string& name = spec.channelnames[c];
+        float want = px[(static_cast<size_t>(y) * spec.width + x) * spec.nchannels + c];
+        ASSERT_TRUE(j["layers"].contains(name)) << name;
+        EXPECT_EQ(j["layers"][name].get<float>(), want) << name;
+    }
+    const float aa = j["layers"]["refine.aa"].get<float>();
+    EXPECT_EQ(j["samples"]["sub_samples"], aa > 0 ? 4 : 1);
+    EXPECT_EQ(j["samples"]["settings"]["aa"], 2);
+    EXPECT_EQ(j["samples"]["settings"]["light_samples"], 4);
+}
+
+TEST_F(ViewerEngine, ProjectedPhotonsAreTheEnginesDensityLayer) {
+    RenderData d = load_render(exr_);
+    ASSERT_TRUE(d.warnings.empty()) << d.warnings.front();
+    ASSERT_TRUE(d.camera);
+    std::vector<float> count(static_cast<size_t>(d.frame.width) * d.frame.height, 0);
+    for (const auto& p : d.projected) count[p.pixel] += 1;
+    double sum = 0, want = 0;
+    int differ = 0;
+    for (size_t i = 0; i < count.size(); ++i) {
+        sum += count[i];
+        want += d.frame.photon_density[i];
+        differ += count[i] != d.frame.photon_density[i];
+    }
+    EXPECT_GT(want, 0);
+    EXPECT_EQ(sum, want);
+    EXPECT_EQ(differ, 0);
+}
+
+TEST_F(ViewerEngine, ScreenshotOfARenderFollowsItsRefineAA) {
+    std::string shot = dir_->file("engine_shot.png");
+    Run r = run(under_x(exr_ + " --no-ui --overlay aa --opacity 1 --zoom 2 --screenshot " + shot));
+    ASSERT_EQ(r.code, 0);
+    RenderData d = load_render(exr_);
+    expect_aa_overlay(read_png(shot), d.frame,
+                      read_png(apm::OutputPaths::from_exr(exr_).png), 2);
+}
+
+namespace {
+
+bool wait_for(const RenderJob& job, double seconds) {
+    auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+    while (job.running() && std::chrono::steady_clock::now() < end)
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    return !job.running();
+}
+
+}  // namespace
+
+TEST_F(ViewerEngine, RerenderJobRendersInProcessWithTheKnobsChanged) {
+    RenderData base = load_render(exr_);
+    const nlohmann::json* settings = json_at(base.stats, "settings");
+    ASSERT_TRUE(settings);
+    std::vector<int> values = knob_values(settings);
+    const auto& knobs = rerender_knobs();
+    for (size_t i = 0; i < knobs.size(); ++i) {
+        if (knobs[i].key == "image.width") values[i] = 20;
+        if (knobs[i].key == "image.height") values[i] = 30;
+        if (knobs[i].key == "sampling.aa") values[i] = 1;  // no supersampling at all
+    }
+    RenderJob job;
+    RenderRequest req;
+    req.scene_path = std::string(APM_SOURCE_DIR) + "/scenes/cornell.yaml";
+    req.overrides = rerender_overrides(settings, values);
+    req.label = "re-render 1";
+    ASSERT_TRUE(job.start(req));
+    EXPECT_FALSE(job.start(req));  // one at a time
+    ASSERT_TRUE(wait_for(job, 600));
+    ASSERT_TRUE(job.finished());
+    EXPECT_EQ(job.progress(), 1.0);
+    std::optional<RenderData> d = job.take_result();
+    ASSERT_TRUE(d) << job.error();
+    EXPECT_EQ(d->label, "re-render 1");
+    EXPECT_EQ(d->frame.width, 20);
+    EXPECT_EQ(d->frame.height, 30);
+    EXPECT_EQ(d->stats["settings"]["sampling"]["aa"], 1);
+    EXPECT_EQ(d->stats["settings"]["photons"]["global"], 5000);  // repeated from A
+    EXPECT_EQ(d->stats["pixels"]["aa_supersampled"], 0);
+    for (float v : d->frame.refine_aa) ASSERT_EQ(v, 0.0f);
+    EXPECT_TRUE(d->camera);
+    PixelInspection p = inspect_pixel(*d, 3, 3);
+    EXPECT_EQ(p.sub_samples, 1);
+
+    // Cancelled before its first progress report (after the kernel build): no result,
+    // and the job takes the next render.
+    ASSERT_TRUE(job.start(req));
+    job.cancel();
+    ASSERT_TRUE(wait_for(job, 600));
+    EXPECT_FALSE(job.take_result());
+    EXPECT_EQ(job.error(), "cancelled");
+
+    req.overrides.push_back({"sampling.light_samples", "5"});  // not a perfect square
+    ASSERT_TRUE(job.start(req));
+    ASSERT_TRUE(wait_for(job, 600));
+    EXPECT_FALSE(job.take_result());
+    EXPECT_NE(job.error().find("scene:"), std::string::npos) << job.error();
+}
