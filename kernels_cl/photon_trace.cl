@@ -2,6 +2,7 @@
 // stratification of one light's direction domain), traces it through the scene and
 // appends the photons it stores at diffuse hits.
 #include "apm/bvh.h"
+#include "apm/footprint.h"
 #include "apm/material.h"
 
 // ---- Emission ----
@@ -91,6 +92,34 @@ APM_INLINE Emission Photon_Emit(__global const Light* light, EmitBatch b,
     return e;
 }
 
+// ---- Adaptive emission (ALGORITHM.md section 3) ----
+// With the seed PN = PL + VD, predicts the photon's classification (the objects along
+// its specular chain up to the first diffuse hit) at the neighbouring photons of the
+// cell's corners: the photons the grid would have emitted there. True if any differs.
+APM_INLINE bool Photon_CellDisagrees(SceneRef s, __global const Material* materials,
+                                     __global const Light* light, EmitBatch b,
+                                     __global const CausticTarget* targets,
+                                     const PhotonCell* cell, const Emission* e, int* rays) {
+    const float cu[4] = {0.0f, 1.0f, 1.0f, 0.0f}, cv[4] = {0.0f, 0.0f, 1.0f, 1.0f};
+    float dx[4], dy[4], dz[4];
+    for (int k = 0; k < 4; ++k) {
+        float cos_max;
+        float3 d = Photon_Direction(light, b, targets, e->origin, cell->u0 + cu[k] * cell->du,
+                                    cell->v0 + cv[k] * cell->dv, &cos_max);
+        float3 delta = d - e->dir;  // (PL + d) - PN
+        dx[k] = delta.x, dy[k] = delta.y, dz[k] = delta.z;
+    }
+    float8 z8 = (float8)(0.0f);
+    Offsets o = Offsets_FromLanes((float8)(dx[0], dx[1], dx[2], dx[3], z8.s0123),
+                                  (float8)(dy[0], dy[1], dy[2], dy[3], z8.s0123),
+                                  (float8)(dz[0], dz[1], dz[2], dz[3], z8.s0123), 4);
+    DRay ray = DRay_Photon(e->origin, e->origin + e->dir, b.ray_epsilon);
+    // The transmitted branch at every dielectric: the one caustics come from.
+    PathPrediction p = Predict_Path(s, materials, ray, &o, APM_PATH_MAX, b.ray_epsilon, ~0u);
+    *rays += p.length;
+    return p.disagree != 0u;
+}
+
 APM_INLINE void Photon_Store(__global Photon* photons, __global ulong* keys,
                              __global volatile int* counter, int capacity, float3 x,
                              float3 n, float3 power, uint info, uint path, uint bounce) {
@@ -125,9 +154,21 @@ __kernel void Photon_Trace(__global const BvhNode* nodes, __global const Prim* p
     Rng rng = Rng_Init(b.seed, path, 0x70686f74U);
     Emission e = Photon_Emit(lights + b.light, b, targets, &cell, &rng);
     if (!e.valid) return;
-    uint edge = cell.depth > 0 ? APM_PHOTON_EDGE : 0u;
-    uint depth_bits = (uint)min(cell.depth, 255) << APM_PHOTON_DEPTH_SHIFT;
     SceneRef s = {nodes, prims};
+    // A refined cell's descendants lie on an edge (the viewer's edge-photon overlay).
+    uint edge = cell.depth > 0 ? APM_PHOTON_EDGE : 0u;
+    int predicted_rays = 0;
+    if (b.refine) {
+        if (Photon_CellDisagrees(s, materials, lights + b.light, b, targets, &cell, &e,
+                                 &predicted_rays)) {
+            // Not stored: its s x s children replace it in the next launch.
+            int q = atomic_inc(counter + 2);
+            if (q < b.queue_capacity) queue[q] = cell;
+            atomic_add(counter + 1, predicted_rays);
+            return;
+        }
+    }
+    uint depth_bits = (uint)min(cell.depth, 255) << APM_PHOTON_DEPTH_SHIFT;
     Ray ray;
     ray.o = e.origin;
     ray.d = e.dir;
@@ -208,5 +249,5 @@ __kernel void Photon_Trace(__global const BvhNode* nodes, __global const Prim* p
         ray.tmin = b.ray_epsilon;
         ray.tmax = INFINITY;
     }
-    atomic_add(counter + 1, min(bounce + 1, b.max_bounces));
+    atomic_add(counter + 1, min(bounce + 1, b.max_bounces) + predicted_rays);
 }

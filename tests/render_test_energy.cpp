@@ -120,6 +120,35 @@ mode: conventional
     EXPECT_GT(power, cone * 0.8);
 }
 
+// Adaptive emission splits cells where the predicted classification disagrees; the
+// children carry their parent's power between them, so the first hits of a closed box
+// still carry exactly the light's power, however much was refined.
+TEST(Energy, AdaptiveRefinementKeepsEmittedPowerExact) {
+    for (const char* light :
+         {"{type: point, position: [0, 0.5, 0], intensity: 3}",
+          "{type: area, center: [0, 0.99, 0], edge1: [0.5, 0, 0], edge2: [0, 0, 0.5], "
+          "radiance: 2}"}) {
+        std::string yaml = furnace(0.5, light);
+        yaml.replace(yaml.find("mode: conventional"), 18,
+                     "mode: adaptive\nadaptive: {global: 20000, caustic: 0, max_depth: 4}");
+        Traced t = trace(yaml);
+        const auto& g = t.result.global_stats;
+        EXPECT_GT(g.refined_cells, 100) << "the sphere's silhouette must be refined";
+        EXPECT_EQ(g.emitted, 20000 + 4 * g.refined_cells);
+        double first = 0;
+        int depth_max = 0;
+        for (const auto& p : t.result.global) {
+            if ((p.info & APM_PHOTON_BOUNCE_MASK) != 0) continue;
+            first += luminance(Vec3(p.power.x, p.power.y, p.power.z));
+            depth_max = std::max<int>(depth_max, (p.info >> APM_PHOTON_DEPTH_SHIFT) & 0xff);
+        }
+        std::printf("refined %lld cells, deepest %d, first-hit power / light power %.6f\n",
+                    g.refined_cells, depth_max, first / luminance(t.light_power));
+        EXPECT_EQ(depth_max, 4);
+        EXPECT_NEAR(first / luminance(t.light_power), 1.0, 1e-4);
+    }
+}
+
 TEST(Budget, StratifyAndSplitAreExact) {
     for (int n : {1, 7, 5000, 25000, 100000, 500000, 499979}) {
         int a, b;
