@@ -18,8 +18,11 @@ typedef struct EyeBranch {
 // One work-item per pixel of the tile: the ray through the pixel centre, with
 // derivatives with respect to the image-plane coordinates, through its specular chain;
 // its classification predicted at the pixel's corners (and edge midpoints). side[i] = n
-// where any prediction differs (supersample), else 1 (the centre alone). Both branches
-// of a dielectric are checked: the all-refracted and the all-reflected chain.
+// where any prediction differs (supersample), else 1 (the centre alone).
+// Eye paths split at dielectrics (eye_trace below follows both branches), so every
+// branch pattern of the first APM_AA_BRANCH_DEPTH dielectric hits is checked (deeper
+// hits refract): a light seen by refraction, internal reflection and refraction counts.
+#define APM_AA_BRANCH_DEPTH 3
 __kernel void Eye_Classify(__global const BvhNode* nodes, __global const Prim* prims,
                            __global const Material* materials,
                            __global const Camera* camera, EyeParams params,
@@ -33,10 +36,15 @@ __kernel void Eye_Classify(__global const BvhNode* nodes, __global const Prim* p
     Offsets o = Offsets_Pixel(params.aa_midpoints != 0);
     DRay ray = DRay_Camera(camera, x, y);
     int hops = params.max_specular_depth + 1;
-    PathPrediction p = Predict_Path(s, materials, ray, &o, hops, params.ray_epsilon, ~0u);
-    uint disagree = p.disagree;
-    if (!disagree && p.length > 1)
-        disagree |= Predict_Path(s, materials, ray, &o, hops, params.ray_epsilon, 0u).disagree;
+    const uint deep = ~0u << APM_AA_BRANCH_DEPTH;
+    uint disagree = 0u;
+    for (uint branches = 0; branches < (1u << APM_AA_BRANCH_DEPTH) && !disagree;
+         ++branches) {
+        PathPrediction p =
+            Predict_Path(s, materials, ray, &o, hops, params.ray_epsilon, deep | branches);
+        disagree = p.disagree;
+        if (p.length <= 1) break;  // no specular hit: every pattern is the same path
+    }
     side[i] = disagree ? params.aa_n : 1;
 }
 

@@ -4,6 +4,7 @@
 // its centre (adaptive, where they all agree: eq. 3.14 of the paper).
 #include "apm/bvh.h"
 #include "apm/footprint.h"
+#include "apm/light.h"
 #include "apm/material.h"
 
 APM_INLINE float3 Light_Direct(SceneRef s, __global const Light* light,
@@ -34,11 +35,20 @@ APM_INLINE float3 Light_Direct(SceneRef s, __global const Light* light,
                      (lp.highlight_diff ? APM_DECIDE_HIGHLIGHT : 0);
         if (!(lp.shade_diff | lp.shadow_diff | lp.highlight_diff)) {
             if (!lp.shade || lp.shadow) return sum;  // in shade or shadow: no light
-            float3 to_l = p0 + 0.5f * (e1 + e2) - x;
-            float d2 = dot(to_l, to_l);
-            float3 wi = to_l * rsqrt(d2);
-            float g = dot(n, wi) * -dot(ln, wi) / d2;
-            return Material_Brdf(m, n, wo, wi) * F3(light->radiance) * (g * light->area);
+            // Wholly visible: the diffuse part in closed form (pi * form factor is the
+            // integral over the light that the m samples estimate), the glossy part
+            // evaluated once at the centre (eq. 3.14).
+            float3 le = F3(light->radiance);
+            float3 diffuse = Material_DiffuseAlbedo(m) * APM_INV_PI;
+            float3 out = diffuse * le * (APM_PI * Light_FormFactor(x, n, p0, e1, e2));
+            if (m->type == APM_MAT_PHONG) {
+                float3 to_l = p0 + 0.5f * (e1 + e2) - x;
+                float d2 = dot(to_l, to_l);
+                float3 wi = to_l * rsqrt(d2);
+                float g = dot(n, wi) * -dot(ln, wi) / d2;
+                out += (Material_Brdf(m, n, wo, wi) - diffuse) * le * (g * light->area);
+            }
+            return out;
         }
     }
     if (lx * ly > 1) *decision |= APM_DECIDE_OVERSAMPLED;

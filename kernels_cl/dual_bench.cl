@@ -1,0 +1,141 @@
+// Kernels of the dual-number cost benchmark (tests/bench/bench_footprint.cpp): the same
+// rays traced by plain-float traversal (Bvh_Traverse) and by the footprint traversal with
+// derivatives (footprint.h), built with PARAM_DUAL_ORDER=1 and 2. Each writes a result that
+// depends on all of its work, so that nothing is optimised away.
+#include "apm/footprint.h"
+
+// ---- Primary rays: one per pixel centre ----
+// points: the hit point lifted off the surface (xyz) and 1, or w = 0 on a miss; they are the
+// origins of the shadow benchmark.
+__kernel void Bench_Primary(__global const BvhNode* nodes, __global const Prim* prims,
+                            __global const Camera* camera, float eps, __global int* out,
+                            __global float4* points) {
+    int i = get_global_id(0);
+    int n = camera->width * camera->height;
+    if (i >= n) return;
+    float x = (float)(i % camera->width) + 0.5f, y = (float)(i / camera->width) + 0.5f;
+    SceneRef s = {nodes, prims};
+    Ray ray;
+    ray.o = F3(camera->origin);
+    ray.d = Camera_Direction(camera, x, y);
+    ray.tmin = 0.0f;
+    ray.tmax = INFINITY;
+    Hit h = Bvh_Traverse(s, &ray, false);
+    out[i] = h.prim;
+    float4 p = (float4)(0.0f);
+    if (h.prim >= 0) {
+        float3 xh = ray.o + h.t * ray.d;
+        float3 ng = Prim_Normal(prims + h.prim, xh);
+        float3 nf = dot(ng, ray.d) < 0.0f ? ng : -ng;
+        p = (float4)(xh + nf * eps, 1.0f);
+    }
+    points[i] = p;
+}
+
+// The same rays with derivatives w.r.t. the pixel position and the footprint of the
+// pixel's 4 corners; out: prim | disagreement bits << 24.
+__kernel void Bench_FootprintPrimary(__global const BvhNode* nodes,
+                                     __global const Prim* prims,
+                                     __global const Camera* camera, __global int* out) {
+    int i = get_global_id(0);
+    int n = camera->width * camera->height;
+    if (i >= n) return;
+    float x = (float)(i % camera->width) + 0.5f, y = (float)(i / camera->width) + 0.5f;
+    SceneRef s = {nodes, prims};
+    DRay ray = DRay_Camera(camera, x, y);
+    Offsets o = Offsets_Pixel(false);
+    Footprint f = Footprint_Closest(s, &ray, &o);
+    uint bits = Mask_Bits(f.object != (int8)(f.hit.object)) & Offsets_Mask(&o);
+    out[i] = f.hit.prim | (int)(bits << 24);
+}
+
+// ---- Shadow rays: from each primary hit to the centre of light 0 ----
+__kernel void Bench_Shadow(__global const BvhNode* nodes, __global const Prim* prims,
+                           __global const Light* lights, __global const float4* points,
+                           int n, __global int* out) {
+    int i = get_global_id(0);
+    if (i >= n) return;
+    float4 p = points[i];
+    if (p.w == 0.0f) return;
+    float3 l = F3(lights->p0) + 0.5f * (F3(lights->e1) + F3(lights->e2));
+    float3 to_l = l - p.xyz;
+    float dist = length(to_l);
+    Ray ray = {p.xyz, to_l / dist, 0.0f, dist * (1.0f - 1e-4f)};
+    SceneRef s = {nodes, prims};
+    out[i] = Bvh_Traverse(s, &ray, true).prim >= 0;
+}
+
+// The same segments with the light's centre as seed, predicted at its 8 points.
+__kernel void Bench_FootprintShadow(__global const BvhNode* nodes,
+                                    __global const Prim* prims,
+                                    __global const Light* lights,
+                                    __global const float4* points, int n,
+                                    __global int* out) {
+    int i = get_global_id(0);
+    if (i >= n) return;
+    float4 p = points[i];
+    if (p.w == 0.0f) return;
+    float3 e1 = F3(lights->e1), e2 = F3(lights->e2);
+    Offsets o = Offsets_Light(e1, e2);
+    DVec3 l = DVec3_Seed(F3(lights->p0) + 0.5f * (e1 + e2));
+    SceneRef s = {nodes, prims};
+    ShadowFootprint sf = Footprint_Occluded(s, DVec3_Const(p.xyz), l, &o, 0.0f);
+    out[i] = (int)sf.occluded | (int)(sf.mask << 1);
+}
+
+// ---- Pixel paths: the primary ray through its specular chain ----
+// Plain: reflect at mirrors, refract at dielectrics (reflect at TIR), up to the first
+// non-specular hit or 8 hops; out: the object codes' hash.
+__kernel void Bench_Path(__global const BvhNode* nodes, __global const Prim* prims,
+                         __global const Material* materials, __global const Camera* camera,
+                         float eps, __global int* out) {
+    int i = get_global_id(0);
+    int n = camera->width * camera->height;
+    if (i >= n) return;
+    float x = (float)(i % camera->width) + 0.5f, y = (float)(i / camera->width) + 0.5f;
+    SceneRef s = {nodes, prims};
+    Ray ray;
+    ray.o = F3(camera->origin);
+    ray.d = Camera_Direction(camera, x, y);
+    ray.tmin = 0.0f;
+    ray.tmax = INFINITY;
+    uint code = APM_PATH_CODE_INIT;
+    for (int hop = 0; hop < APM_PATH_MAX; ++hop) {
+        Hit h = Bvh_Traverse(s, &ray, false);
+        code = PathCode_Push(code, h.prim >= 0 ? prims[h.prim].object : -1);
+        if (h.prim < 0) break;
+        __global const Material* m = materials + prims[h.prim].material;
+        if (!Material_IsSpecular(m->type)) break;
+        float3 xh = ray.o + h.t * ray.d;
+        float3 ng = Prim_Normal(prims + h.prim, xh);
+        bool front = dot(ng, ray.d) < 0.0f;
+        float3 nf = front ? ng : -ng;
+        float eta = front ? 1.0f / m->ior : m->ior;
+        float cos_i = -dot(ray.d, nf);
+        if (m->type == APM_MAT_DIELECTRIC && eta * eta * (1.0f - cos_i * cos_i) < 1.0f) {
+            ray.d = Refract(ray.d, nf, eta);
+            ray.o = xh - nf * eps;
+        } else {
+            ray.d = Reflect(ray.d, nf);
+            ray.o = xh + nf * eps;
+        }
+        ray.tmin = eps;
+    }
+    out[i] = (int)code;
+}
+
+// With derivatives and the 4 pixel corners (Predict_Path, same branch choice).
+__kernel void Bench_FootprintPath(__global const BvhNode* nodes, __global const Prim* prims,
+                                  __global const Material* materials,
+                                  __global const Camera* camera, float eps,
+                                  __global int* out) {
+    int i = get_global_id(0);
+    int n = camera->width * camera->height;
+    if (i >= n) return;
+    float x = (float)(i % camera->width) + 0.5f, y = (float)(i / camera->width) + 0.5f;
+    SceneRef s = {nodes, prims};
+    Offsets o = Offsets_Pixel(false);
+    PathPrediction p =
+        Predict_Path(s, materials, DRay_Camera(camera, x, y), &o, APM_PATH_MAX, eps, ~0u);
+    out[i] = (int)(p.code ^ (p.disagree << 24));
+}

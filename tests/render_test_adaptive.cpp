@@ -1,0 +1,257 @@
+// The adaptive decisions of step 2 against geometry computed independently here: the
+// analytic penumbra of a square occluder, the highlight border and sphere silhouettes
+// by brute-force float64 ray casting; and adaptive images against conventional ones.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <optional>
+
+#include "engine/render/renderer.h"
+
+namespace apm {
+namespace {
+
+using V = std::array<double, 3>;
+V sub(V a, V b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+V add(V a, V b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
+V mul(V a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
+double dot(V a, V b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+V cross(V a, V b) {
+    return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+V norm(V a) { return mul(a, 1 / std::sqrt(dot(a, a))); }
+V v(Vec3 a) { return {a.x, a.y, a.z}; }
+
+// The pinhole camera of the scene file, in float64 (ALGORITHM: image y points down).
+struct PinholeCamera {
+    V o, f, r, u;
+    int w, h;
+    explicit PinholeCamera(const Scene& s) : w(s.width), h(s.height) {
+        o = v(s.camera.position);
+        f = norm(sub(v(s.camera.look_at), o));
+        V right = norm(cross(f, v(s.camera.up)));
+        V up = cross(right, f);
+        double th = std::tan(0.5 * s.camera.fov_deg * M_PI / 180);
+        r = mul(right, th * w / h);
+        u = mul(up, th);
+    }
+    V dir(double x, double y) const {
+        return norm(add(f, add(mul(r, 2 * x / w - 1), mul(u, 1 - 2 * y / h))));
+    }
+};
+
+// Closest hit among the scene's spheres and quads (no triangles in these scenes):
+// the object id, or -1; t and the hit's normal.
+struct Hit64 {
+    int object = -1;
+    double t = INFINITY;
+    V n{};
+};
+Hit64 cast(const Scene& s, V o, V d) {
+    Hit64 h;
+    for (const auto& sp : s.spheres) {
+        V oc = sub(o, v(sp.center));
+        double b = dot(oc, d), c = dot(oc, oc) - double(sp.radius) * sp.radius;
+        double disc = b * b - c;
+        if (disc < 0) continue;
+        double t = -b - std::sqrt(disc);
+        if (t <= 1e-9) t = -b + std::sqrt(disc);
+        if (t > 1e-9 && t < h.t) h = {sp.object, t, norm(sub(add(o, mul(d, t)), v(sp.center)))};
+    }
+    for (const auto& q : s.quads) {
+        V e1 = v(q.edge1), e2 = v(q.edge2), n = cross(e1, e2);
+        double den = dot(n, d);
+        if (std::fabs(den) < 1e-15) continue;
+        double t = dot(n, sub(v(q.corner), o)) / den;
+        if (t <= 1e-9 || t >= h.t) continue;
+        V p = sub(add(o, mul(d, t)), v(q.corner));
+        double nn = dot(n, n);
+        double a = dot(cross(p, e2), n) / nn, b = dot(cross(e1, p), n) / nn;
+        if (a >= 0 && a <= 1 && b >= 0 && b <= 1) h = {q.object, t, norm(n)};
+    }
+    return h;
+}
+
+RenderResult render_small(const std::string& path, std::vector<Override> ov) {
+    Scene scene = load_scene(path, ov);
+    ClContext cl;
+    return render(scene, cl);
+}
+
+// Pixel masks compared: how much of `truth` is flagged, and how much of the flagged
+// lies outside `truth_dilated` (truth grown by one pixel: a pixel's footprint).
+struct Agreement {
+    double covered, outside;
+    int truth, flagged;
+};
+Agreement compare(const std::vector<char>& truth, const std::vector<char>& flagged, int w,
+                  int h) {
+    std::vector<char> grown(truth.size(), 0);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+            for (int dy = -1; dy <= 1; ++dy)
+                for (int dx = -1; dx <= 1; ++dx) {
+                    int xx = x + dx, yy = y + dy;
+                    if (xx >= 0 && yy >= 0 && xx < w && yy < h && truth[yy * w + xx])
+                        grown[y * w + x] = 1;
+                }
+    int t = 0, f = 0, hit = 0, out = 0;
+    for (size_t i = 0; i < truth.size(); ++i) {
+        t += truth[i];
+        f += flagged[i];
+        hit += truth[i] && flagged[i];
+        out += flagged[i] && !grown[i];
+    }
+    return {t ? double(hit) / t : 1.0, f ? double(out) / f : 0.0, t, f};
+}
+
+TEST(AdaptiveLight, ShadowMarksCoverTheAnalyticPenumbra) {
+    const std::string path = "scenes/penumbra.yaml";
+    Scene scene = load_scene(path);
+    RenderResult r = render_small(path, {{"mode", "adaptive"}});
+    // Light [-0.75, 0.75]^2 at y = 3, occluder [-0.4, 0.4]^2 at y = 1, floor y = 0. Seen
+    // from floor point x, the occluder projects onto the light plane as a square of
+    // half-size 1.2 centred at -2x: a floor point is in penumbra when the projection
+    // covers part of the light, neither none nor all of it.
+    auto overlap = [](double c) {
+        double lo = std::max(-0.75, c - 1.2), hi = std::min(0.75, c + 1.2);
+        return std::max(0.0, hi - lo) / 1.5;
+    };
+    PinholeCamera cam(scene);
+    const int w = scene.width, h = scene.height;
+    std::vector<char> truth(w * h, 0), flagged(w * h, 0);
+    for (int y = 0; y < h; ++y) {
+        for (int x = 0; x < w; ++x) {
+            V d = cam.dir(x + 0.5, y + 0.5);
+            Hit64 hit = cast(scene, cam.o, d);
+            if (hit.object != 0) continue;  // the floor only
+            V p = add(cam.o, mul(d, hit.t));
+            double blocked = overlap(-2 * p[0]) * overlap(-2 * p[2]);
+            truth[y * w + x] = blocked > 1e-9 && blocked < 1 - 1e-9;
+            flagged[y * w + x] = r.frame.refine_shadow[y * w + x] > 0;
+        }
+    }
+    Agreement a = compare(truth, flagged, w, h);
+    std::printf("penumbra: %d pixels, %d flagged; covered %.3f, flagged outside %.3f\n",
+                a.truth, a.flagged, a.covered, a.outside);
+    ASSERT_GT(a.truth, 500);
+    // The shadow segment is linear in the light point, so the prediction at the light's
+    // 8 points is exact; what is left is sampling at pixel centres vs the AA sub-samples.
+    EXPECT_GT(a.covered, 0.97);
+    EXPECT_LT(a.outside, 0.03);
+}
+
+TEST(AdaptiveLight, HighlightMarksSurroundTheHighlightBorder) {
+    const std::string path = "scenes/glossy.yaml";
+    Scene scene = load_scene(path);
+    RenderResult r = render_small(path, {{"mode", "adaptive"}});
+    const AreaLight& L = scene.area_lights[0];
+    const double thr = scene.adaptive.highlight_threshold;
+    PinholeCamera cam(scene);
+    const int w = scene.width, h = scene.height;
+    std::vector<char> truth(w * h, 0), flagged(w * h, 0);
+    for (int y = 0; y < h; ++y) {
+        for (int x = 0; x < w; ++x) {
+            V d = cam.dir(x + 0.5, y + 0.5);
+            Hit64 hit = cast(scene, cam.o, d);
+            if (hit.object < 0) continue;
+            const Material& m = scene.materials[scene.objects[hit.object].material];
+            if (m.type != MaterialType::Phong) continue;
+            V p = add(cam.o, mul(d, hit.t)), n = hit.n, wo = mul(d, -1);
+            // The lobe, relative to its peak, over a dense grid of light points: the
+            // border is where it crosses the threshold somewhere on the light.
+            double lo = INFINITY, hi = -INFINITY;
+            for (int j = 0; j <= 16; ++j)
+                for (int i = 0; i <= 16; ++i) {
+                    V q = add(v(L.corner), add(mul(v(L.edge1), i / 16.0), mul(v(L.edge2), j / 16.0)));
+                    V wi = norm(sub(q, p));
+                    V refl = sub(mul(n, 2 * dot(wi, n)), wi);
+                    double c = std::max(0.0, dot(refl, wo));
+                    double lobe = dot(n, wi) > 0 ? std::pow(c, m.exponent) : 0;
+                    lo = std::min(lo, lobe), hi = std::max(hi, lobe);
+                }
+            truth[y * w + x] = lo < thr && hi > thr;
+            flagged[y * w + x] = r.frame.refine_highlight[y * w + x] > 0;
+        }
+    }
+    Agreement a = compare(truth, flagged, w, h);
+    std::printf("highlight border: %d pixels, %d flagged; covered %.3f, flagged outside %.3f\n",
+                a.truth, a.flagged, a.covered, a.outside);
+    ASSERT_GT(a.truth, 30);
+    EXPECT_GT(a.covered, 0.8);
+    EXPECT_LT(a.outside, 0.25);
+}
+
+TEST(AdaptiveAA, SupersampledPixelsFollowTheSilhouettes) {
+    const std::string path = "scenes/glossy.yaml";
+    Scene scene = load_scene(path);
+    RenderResult r = render_small(path, {{"mode", "adaptive"}});
+    PinholeCamera cam(scene);
+    const int w = scene.width, h = scene.height;
+    std::vector<char> truth(w * h, 0), flagged(w * h, 0);
+    for (int y = 0; y < h; ++y) {
+        for (int x = 0; x < w; ++x) {
+            // A pixel straddles an edge when its centre and corners see different objects.
+            int centre = cast(scene, cam.o, cam.dir(x + 0.5, y + 0.5)).object;
+            bool edge = false;
+            for (int c = 0; c < 4; ++c)
+                edge |= cast(scene, cam.o, cam.dir(x + (c & 1), y + (c >> 1))).object != centre;
+            truth[y * w + x] = edge;
+            flagged[y * w + x] = r.frame.refine_aa[y * w + x] > 0;
+        }
+    }
+    Agreement a = compare(truth, flagged, w, h);
+    std::printf("silhouettes: %d pixels, %d supersampled; covered %.3f, outside %.3f\n",
+                a.truth, a.flagged, a.covered, a.outside);
+    ASSERT_GT(a.truth, 100);
+    EXPECT_GT(a.covered, 0.95);
+    EXPECT_LT(a.outside, 0.1);
+    EXPECT_EQ(r.stats["pixels"]["aa_supersampled"].get<int>(), a.flagged);
+}
+
+}  // namespace
+}  // namespace apm
+
+namespace apm {
+namespace {
+
+double relative_mse(const std::vector<float>& a, const std::vector<float>& r) {
+    double s = 0;
+    for (size_t i = 0; i < a.size(); ++i) {
+        double d = a[i] - r[i];
+        s += d * d / (double(r[i]) * r[i] + 0.01);
+    }
+    return s / a.size();
+}
+
+// Adaptive and conventional renders estimate the same image: their difference is of
+// the order of the conventional image's own seed-to-seed noise (the adaptive one has
+// 5x fewer coarse photons, so its photon-map noise is larger: sqrt((1 + 5) / 2) ~ 1.7x
+// in RMS if photon noise dominated; the factor 2.5 below leaves room for that).
+TEST(AdaptiveImage, AgreesWithConventionalWithinSeedNoise) {
+    std::vector<Override> base = {{"image.width", "60"},         {"image.height", "90"},
+                                  {"photons.global", "50000"},   {"photons.caustic", "5000"},
+                                  {"adaptive.global", "10000"},  {"adaptive.caustic", "1000"},
+                                  {"sampling.light_samples", "16"}};
+    auto with = [&](std::vector<Override> extra) {
+        extra.insert(extra.begin(), base.begin(), base.end());
+        return extra;
+    };
+    const std::string path = "scenes/cornell.yaml";
+    RenderResult c1 = render_small(path, with({{"mode", "conventional"}, {"seed", "1"}}));
+    RenderResult c2 = render_small(path, with({{"mode", "conventional"}, {"seed", "2"}}));
+    RenderResult ad = render_small(path, with({{"mode", "adaptive"}, {"seed", "3"}}));
+    double noise = relative_mse(c2.frame.beauty, c1.frame.beauty);
+    double diff = relative_mse(ad.frame.beauty, c1.frame.beauty);
+    double direct_noise = relative_mse(c2.frame.direct, c1.frame.direct);
+    double direct_diff = relative_mse(ad.frame.direct, c1.frame.direct);
+    std::printf("relMSE vs conventional seed 1: conventional seed 2 %.5f, adaptive %.5f "
+                "(ratio %.2f); direct layer %.5f vs %.5f\n",
+                noise, diff, diff / noise, direct_noise, direct_diff);
+    EXPECT_LT(diff, 2.5 * 2.5 * noise);  // 2.5x in RMS
+    EXPECT_LT(direct_diff, 2.5 * 2.5 * direct_noise + 1e-4);
+}
+
+}  // namespace
+}  // namespace apm
