@@ -25,7 +25,7 @@ fi
 
 # pyopencl, numpy, pytest for the kernel tests, in a project venv.
 if [ ! -x .venv/bin/python ] ||
-    ! .venv/bin/python -c "import pyopencl, numpy, pytest" 2>/dev/null; then
+    ! .venv/bin/python -c "import pyopencl, numpy, pytest, OpenImageIO, flip_evaluator" 2>/dev/null; then
     echo "setup: creating .venv" >&2
     python3 -m venv .venv
     .venv/bin/pip install -q --disable-pip-version-check -r python/requirements.txt

@@ -1,0 +1,303 @@
+"""Reproduce the paper's Table 1: ``python -m apm.table1``.
+
+Renders each scene in the five configurations of the paper's table (conventional;
+AD in photon tracing only; AD for the area light only; both; AD everywhere), a second
+conventional render with another seed (the noise floor), and a high-quality reference
+(conventional with 4x the photons, 4x the pixel sub-samples and 4x the light samples,
+cached on disk and reused), then writes a Markdown report: the paper's rows next to
+the measured ones, stage times, image metrics and thumbnails.
+
+Run from the repository root after ``bash scripts/setup.sh``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import hashlib
+import json
+import subprocess
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from apm import metrics
+
+ROOT = Path(__file__).resolve().parents[2]
+
+# (key, label, paper's figure, engine arguments)
+CONFIGS = [
+    ("conventional", "conventional", "Fig. 5", ["--mode", "conventional"]),
+    ("ad_photons", "AD in photon tracing only", "Fig. 6",
+     ["--mode", "adaptive", "--set", "adaptive.light=false", "--set", "adaptive.aa=false"]),
+    ("ad_light", "AD for the area light only", "Fig. 7",
+     ["--mode", "adaptive", "--set", "adaptive.photons=false", "--set", "adaptive.aa=false"]),
+    ("ad_photons_light", "AD in photon tracing + area light", "",
+     ["--mode", "adaptive", "--set", "adaptive.aa=false"]),
+    ("ad_all", "AD everywhere", "Fig. 8", ["--mode", "adaptive"]),
+]
+
+# The paper's Table 1 (Cornell box, 300 x 450, Pentium 4 2.0 GHz), shared/ALGORITHM.md.
+PAPER = {
+    "conventional": dict(caustic_emitted=25000, global_emitted=500000, caustic_stored=15538,
+                         global_stored=713106, light=300 * 450, aa=300 * 450, time=15538),
+    "ad_photons": dict(caustic_emitted=5000, global_emitted=100000, caustic_stored=4383,
+                       global_stored=149957, time=11056),
+    "ad_light": dict(light=10384, time=2159),
+    "ad_photons_light": dict(time=1272),
+    "ad_all": dict(caustic_emitted=5000, global_emitted=100000, caustic_stored=4383,
+                   global_stored=149957, light=10384, aa=3386, time=121),
+}
+
+
+@dataclass
+class Run:
+    key: str
+    exr: Path
+    stats: dict
+    image: np.ndarray = field(repr=False, default=None)
+
+
+def engine_path(arg: str | None) -> Path:
+    path = Path(arg) if arg else ROOT / "build" / "engine" / "apm-engine"
+    if not path.is_file():
+        sys.exit(f"error: {path} not found (run bash scripts/setup.sh)")
+    return path
+
+
+def render(engine: Path, scene: str, out: Path, args: list[str], sets: list[str]) -> Run:
+    cmd = [str(engine), "render", scene, "-o", str(out), "--quiet"]
+    for s in sets:
+        cmd += ["--set", s]
+    cmd += args
+    result = subprocess.run(cmd, capture_output=True, text=True)
+    if result.returncode != 0:
+        sys.exit(f"error: {' '.join(cmd)} failed:\n{result.stderr.strip()}")
+    stats = json.loads(out.with_suffix(".stats.json").read_text())
+    return Run(out.stem, out, stats, metrics.read_rgb(out))
+
+
+def reference_args(scene: str, sets: list[str], scale: int) -> list[str]:
+    """Conventional with `scale` x the photons, sub-samples and light samples."""
+    from math import isqrt
+
+    probe = subprocess.run(
+        [str(ENGINE), "info", scene] + sum((["--set", s] for s in sets), []),
+        capture_output=True, text=True)
+    if probe.returncode != 0:
+        sys.exit(f"error: {probe.stderr.strip()}")
+    text = probe.stdout
+    settings = json.loads(text[text.index("settings   ") + 11 : text.rindex("}") + 1])
+    p, s = settings["photons"], settings["sampling"]
+    aa = max(1, round(s["aa"] * scale ** 0.5))
+    m_side = max(1, round(isqrt(s["light_samples"]) * scale ** 0.5))
+    return ["--mode", "conventional", "--seed", "1000",
+            "--set", f"photons.global={p['global'] * scale}",
+            "--set", f"photons.caustic={p['caustic'] * scale}",
+            "--set", f"sampling.aa={aa}", "--set", f"sampling.light_samples={m_side * m_side}"]
+
+
+def thumbnail(src: Path, dst: Path, width: int) -> None:
+    import OpenImageIO as oiio
+
+    buf = oiio.ImageBuf(str(src))
+    spec = buf.spec()
+    height = max(1, round(spec.height * width / spec.width))
+    small = oiio.ImageBufAlgo.resize(buf, roi=oiio.ROI(0, width, 0, height, 0, 1, 0, 3))
+    if not small.write(str(dst)):
+        sys.exit(f"error: cannot write {dst}: {small.geterror()}")
+
+
+def fmt_int(v) -> str:
+    return "–" if v is None else f"{int(v):,}"
+
+
+def fmt_time(v) -> str:
+    return "–" if v is None else (f"{v:,.0f}" if v >= 100 else f"{v:.2f}")
+
+
+def scene_report(scene: str, runs: dict[str, Run], noise: Run, ref: Run, ref_args: list[str],
+                 images: Path, doc_dir: Path, is_paper_scene: bool) -> list[str]:
+    name = Path(scene).stem
+    conv = runs["conventional"]
+    lines = [f"## `{scene}`", ""]
+    st = conv.stats
+    lines += [f"{st['image']['width']} × {st['image']['height']} pixels, "
+              f"device: {st['device']}.", ""]
+
+    # ---- Table 1 rows ----
+    cols = [(k, label + (f" ({fig})" if fig else "")) for k, label, fig, _ in CONFIGS]
+    header = "| row | " + " | ".join(
+        f"{label} — paper | measured" if is_paper_scene else label for _, label in cols) + " |"
+    ncol = 2 * len(cols) if is_paper_scene else len(cols)
+    lines += [header, "|---|" + "---|" * ncol]
+
+    def row(title, measured, paper_key=None, fmt=fmt_int):
+        cells = []
+        for k, _ in cols:
+            m = measured(runs[k].stats)
+            if is_paper_scene:
+                cells.append(fmt(PAPER.get(k, {}).get(paper_key)) if paper_key else "")
+            cells.append(fmt(m))
+        lines.append(f"| {title} | " + " | ".join(cells) + " |")
+
+    row("caustic photons emitted", lambda s: s["photons"]["caustic"]["emitted"], "caustic_emitted")
+    row("global photons emitted", lambda s: s["photons"]["global"]["emitted"], "global_emitted")
+    row("caustic photons stored", lambda s: s["photons"]["caustic"]["stored"], "caustic_stored")
+    row("global photons stored (all diffuse hits)", lambda s: s["photons"]["global"]["stored"])
+    row("global photons used for indirect light", lambda s: s["photons"]["indirect_used"],
+        "global_stored")
+    row("photon cells refined (caustic + global)",
+        lambda s: s["photons"]["caustic"]["refined_cells"] + s["photons"]["global"]["refined_cells"])
+    row("pixels oversampled for the light", lambda s: s["pixels"]["light_oversampled"], "light")
+    row("pixels supersampled for AA", lambda s: s["pixels"]["aa_supersampled"], "aa")
+    row("time [s]", lambda s: s["time_s"]["total"], "time", fmt_time)
+    t0 = conv.stats["time_s"]["total"]
+    p0 = PAPER["conventional"]["time"]
+    cells = []
+    for k, _ in cols:
+        if is_paper_scene:
+            cells.append(f"{p0 / PAPER[k]['time']:.1f}×")
+        cells.append(f"{t0 / runs[k].stats['time_s']['total']:.1f}×")
+    lines.append("| speed-up over conventional | " + " | ".join(cells) + " |")
+    lines += ["", "The paper counts as \"global photons stored\" what apm-engine keeps for "
+              "indirect light (photons with at least one diffuse bounce behind them); "
+              "apm-engine also stores the first diffuse hits (direct light, for the "
+              "viewer and the energy checks).", ""]
+
+    # ---- Stage times ----
+    stages = ["kernel_build", "bvh", "photon_trace", "kdtree", "eye_kernels", "gathers",
+              "output", "total"]
+    lines += ["Stage times [s]:", "",
+              "| configuration | " + " | ".join(stages) + " | eye / shadow / photon rays |",
+              "|---|" + "---|" * (len(stages) + 1)]
+    for k, label in cols:
+        s = runs[k].stats
+        r = s["rays"]
+        lines.append(f"| {label} | " + " | ".join(f"{s['time_s'].get(x, 0):.2f}" for x in stages)
+                     + f" | {r['eye']:,} / {r['shadow']:,} / {r['photon']:,} |")
+    lines.append("")
+
+    # ---- Image quality ----
+    floor_flip = metrics.mean_flip(noise.image, conv.image)[0]
+    floor_rel = metrics.relative_mse(noise.image, conv.image)
+    lines += ["Image quality. Reference: " + " ".join(ref_args) + " (cached). "
+              "Relative MSE is mean((x − r)² / (r² + 0.01)); FLIP is NVIDIA's HDR-FLIP "
+              "(flip-evaluator).", "",
+              "| configuration | relMSE vs reference | RMSE vs reference | mean FLIP vs reference "
+              "| mean FLIP vs conventional | relMSE vs conventional |",
+              "|---|---|---|---|---|---|"]
+    quality = {}
+    for k, label in cols + [("noise", "conventional, another seed (noise floor)")]:
+        run = noise if k == "noise" else runs[k]
+        c = metrics.compare(run.image, ref.image)
+        fc = metrics.mean_flip(run.image, conv.image)[0]
+        rc = metrics.relative_mse(run.image, conv.image)
+        quality[k] = (c, fc, rc)
+        lines.append(f"| {label} | {c.relative_mse:.5f} | {c.rmse:.5f} | {c.flip:.4f} | "
+                     + ("–" if k == "conventional" else f"{fc:.4f}") + " | "
+                     + ("–" if k == "conventional" else f"{rc:.5f}") + " |")
+    lines.append("")
+
+    # ---- Targets (reported, never asserted) ----
+    ad = runs["ad_all"].stats["time_s"]["total"]
+    speed = t0 / ad
+    rel_ratio = quality["ad_all"][0].relative_mse / quality["conventional"][0].relative_mse
+    flip_gap = quality["ad_all"][1] - floor_flip
+    lines += ["Targets (issue 6):", "",
+              f"- speed-up of AD everywhere over conventional: **{speed:.1f}×** "
+              f"(target ≥ 128×: {'met' if speed >= 128 else f'missed by {128 / speed:.1f}×'}).",
+              f"- relative MSE against the reference, AD everywhere / conventional: "
+              f"**{rel_ratio:.2f}** (target ≤ 1.25: {'met' if rel_ratio <= 1.25 else 'missed'}).",
+              f"- mean FLIP of AD everywhere against conventional: {quality['ad_all'][1]:.4f}; "
+              f"conventional seed-to-seed FLIP {floor_flip:.4f} (relMSE {floor_rel:.5f}): "
+              f"gap **{flip_gap:+.4f}** (target ≤ +0.01: {'met' if flip_gap <= 0.01 else 'missed'}).",
+              ""]
+
+    # ---- Thumbnails ----
+    images.mkdir(parents=True, exist_ok=True)
+    cells, heads = [], []
+    for k, label in cols + [("reference", "reference")]:
+        src = ref.exr if k == "reference" else runs[k].exr
+        dst = images / f"{name}_{k}.png"
+        thumbnail(src.with_suffix(".png"), dst, 150)
+        heads.append(label)
+        cells.append(f"![{label}]({dst.relative_to(doc_dir).as_posix()})")
+    diff = images / f"{name}_flip_ad_all_vs_conventional.png"
+    metrics.write_difference(diff, runs["ad_all"].image, conv.image)
+    small_diff = images / f"{name}_flip_small.png"
+    thumbnail(diff, small_diff, 150)
+    diff.unlink()
+    heads.append("FLIP: AD everywhere vs conventional")
+    cells.append(f"![FLIP]({small_diff.relative_to(doc_dir).as_posix()})")
+    lines += ["| " + " | ".join(heads) + " |", "|" + "---|" * len(heads),
+              "| " + " | ".join(cells) + " |", ""]
+    return lines
+
+
+ENGINE: Path = Path()
+
+
+def main(argv: list[str] | None = None) -> int:
+    global ENGINE
+    parser = argparse.ArgumentParser(prog="python -m apm.table1", description=__doc__)
+    parser.add_argument("--scene", action="append",
+                        help="scene file (repeatable; default: scenes/cornell.yaml and "
+                             "scenes/many_spheres.yaml)")
+    parser.add_argument("--set", action="append", default=[], help="override for every render")
+    parser.add_argument("--out", default="out/table1", help="folder for the renders")
+    parser.add_argument("--doc", default="docs/TABLE1.md", help="the report to write")
+    parser.add_argument("--engine", help="apm-engine binary (default build/engine/apm-engine)")
+    parser.add_argument("--reference-scale", type=int, default=4)
+    parser.add_argument("--fresh-reference", action="store_true",
+                        help="re-render the reference even if cached")
+    args = parser.parse_args(argv)
+    ENGINE = engine_path(args.engine)
+    scenes = args.scene or ["scenes/cornell.yaml", "scenes/many_spheres.yaml"]
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    doc = Path(args.doc)
+    doc.parent.mkdir(parents=True, exist_ok=True)
+    images = doc.parent / "images" / doc.stem.lower()
+
+    lines = ["# Table 1, reproduced", "",
+             f"Generated by `python -m apm.table1 {' '.join(argv if argv is not None else sys.argv[1:])}`"
+             f" on {datetime.date.today().isoformat()}. Every figure below comes from "
+             "the stats JSON of a render made by that run; times are wall-clock seconds "
+             "of one render each, on a shared 2-core machine (±30 % between runs), so "
+             "compare within this page only.", ""]
+    notes = ROOT / "docs" / "TABLE1_NOTES.md"
+    for scene in scenes:
+        name = Path(scene).stem
+        print(f"table1: {scene}", file=sys.stderr)
+        ref_args = reference_args(scene, args.set, args.reference_scale)
+        key = hashlib.sha256((Path(scene).read_text() + json.dumps(args.set + ref_args))
+                             .encode()).hexdigest()[:12]
+        ref_exr = out / f"{name}_reference_{key}.exr"
+        if args.fresh_reference or not ref_exr.is_file():
+            print("table1:   reference (cached afterwards)", file=sys.stderr)
+            ref = render(ENGINE, scene, ref_exr, ref_args, args.set)
+        else:
+            ref = Run("reference", ref_exr, json.loads(ref_exr.with_suffix(".stats.json").read_text()),
+                      metrics.read_rgb(ref_exr))
+        runs = {}
+        for k, _, _, extra in CONFIGS:
+            print(f"table1:   {k}", file=sys.stderr)
+            runs[k] = render(ENGINE, scene, out / f"{name}_{k}.exr", extra + ["--seed", "1"], args.set)
+        noise = render(ENGINE, scene, out / f"{name}_conventional_seed2.exr",
+                       ["--mode", "conventional", "--seed", "2"], args.set)
+        lines += scene_report(scene, runs, noise, ref, ref_args, images, doc.parent,
+                              is_paper_scene=name == "cornell")
+    if notes.is_file():
+        lines += [notes.read_text().rstrip(), ""]
+    tmp = doc.with_suffix(".md.tmp")
+    tmp.write_text("\n".join(lines))
+    tmp.replace(doc)
+    print(f"table1: wrote {doc}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
