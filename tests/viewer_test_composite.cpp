@@ -14,8 +14,8 @@
 
 namespace fs = std::filesystem;
 using namespace apm::viewer;
-using apm::viewer::testing::aa_pattern;
-using apm::viewer::testing::make_synthetic;
+using apm::viewer::fixtures::aa_pattern;
+using apm::viewer::fixtures::make_synthetic;
 
 namespace {
 
@@ -39,11 +39,14 @@ std::array<int, 3> px(const Image8& img, int x, int y) {
     return {p[0], p[1], p[2]};
 }
 
-std::array<int, 3> bytes(const Rgb& c) { return {to_byte(c[0]), to_byte(c[1]), to_byte(c[2])}; }
+std::array<int, 3> bytes(const Rgb& c) {
+    return {to_byte(c[0]), to_byte(c[1]), to_byte(c[2])};
+}
 
 // The engine's PNG preview of a frame, read back.
 std::vector<uint8_t> engine_preview(const apm::Frame& f, float exposure) {
-    fs::path dir = fs::temp_directory_path() / ("apm_viewer_preview_" + std::to_string(getpid()));
+    fs::path dir =
+        fs::temp_directory_path() / ("apm_viewer_preview_" + std::to_string(getpid()));
     fs::create_directories(dir);
     std::string path = (dir / "p.png").string();
     apm::write_png_preview(path, f, exposure);
@@ -127,7 +130,8 @@ TEST(ViewerComposite, LightCausesOnOnePixelShowTheirMeanColour) {
     Image8 img = composite(d, nullptr, s);
     for (int y = 0; y < H; ++y)
         for (int x = 0; x < W; ++x) {
-            bool shade = testing::shade_pattern(x, y), shadow = testing::shadow_pattern(x, y, W);
+            bool shade = fixtures::shade_pattern(x, y),
+                 shadow = fixtures::shadow_pattern(x, y, W);
             std::array<int, 3> want = shade && shadow ? std::array<int, 3>{128, 0, 128}
                                       : shade         ? std::array<int, 3>{255, 0, 0}
                                       : shadow        ? std::array<int, 3>{0, 0, 255}
@@ -163,7 +167,10 @@ TEST(ViewerComposite, EdgePhotonsAtTheirPixelsColouredByDepth) {
     ph.color = {0, 0, 0};
     s.photons.deep_color = {1, 1, 1};
     Image8 img = composite(d, nullptr, s);
-    auto grey = [](float t) { int v = to_byte(t); return std::array<int, 3>{v, v, v}; };
+    auto grey = [](float t) {
+        int v = to_byte(t);
+        return std::array<int, 3>{v, v, v};
+    };
     EXPECT_EQ(px(img, 3, 2), grey(0.0f));
     EXPECT_EQ(px(img, 5, 2), grey(1 / 3.0f));
     EXPECT_EQ(px(img, 7, 4), grey(2 / 3.0f));
@@ -218,7 +225,7 @@ TEST(ViewerComposite, ScalarLayersShowAsGreyAndToneMapsAreMonotonic) {
     for (int y = 0; y < H; ++y)
         for (int x = 0; x < W; ++x)
             EXPECT_EQ(px(img, x, y), (aa_pattern(x, y) ? std::array<int, 3>{255, 255, 255}
-                                                      : std::array<int, 3>{0, 0, 0}));
+                                                       : std::array<int, 3>{0, 0, 0}));
     for (ToneMap t : {ToneMap::Clamp, ToneMap::Reinhard, ToneMap::Aces}) {
         EXPECT_EQ(tone_map(0, t), 0.0f);
         EXPECT_EQ(tone_map(NAN, t), 0.0f);
@@ -230,6 +237,6 @@ TEST(ViewerComposite, ScalarLayersShowAsGreyAndToneMapsAreMonotonic) {
             prev = tone_map(v, t);
         }
     }
-    EXPECT_LT(tone_map(4, ToneMap::Reinhard), 1.0f);  // no clipping
-    EXPECT_EQ(tone_map(4, ToneMap::Clamp), 1.0f);
+    EXPECT_LT(to_byte(tone_map(4, ToneMap::Reinhard)), 250);  // no clipping
+    EXPECT_EQ(to_byte(tone_map(4, ToneMap::Clamp)), 255);
 }

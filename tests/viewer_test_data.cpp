@@ -19,14 +19,14 @@
 
 namespace fs = std::filesystem;
 using namespace apm::viewer;
-namespace syn = apm::viewer::testing;
+namespace syn = apm::viewer::fixtures;
 
 namespace {
 
 constexpr int W = 24, H = 16;
 
 class TempDir {
-public:
+  public:
     explicit TempDir(const std::string& name)
         : path_(fs::temp_directory_path() /
                 ("apm_viewer_" + name + "_" + std::to_string(getpid()))) {
@@ -36,7 +36,7 @@ public:
     ~TempDir() { fs::remove_all(path_); }
     std::string str() const { return path_.string(); }
 
-private:
+  private:
     fs::path path_;
 };
 
@@ -52,8 +52,7 @@ TEST(ViewerData, LoadsEveryLayerStatsAndPhotonsOfARender) {
     EXPECT_TRUE(d.warnings.empty()) << d.warnings.front();
     ASSERT_EQ(d.frame.width, W);
     ASSERT_EQ(d.frame.height, H);
-    for (const auto& l : layers())
-        EXPECT_EQ(d.frame.*l.data, s.frame.*l.data) << l.name;
+    for (const auto& l : layers()) EXPECT_EQ(d.frame.*l.data, s.frame.*l.data) << l.name;
     EXPECT_EQ(d.stats, s.stats);
     EXPECT_EQ(d.caustic.size(), s.caustic.size());
     EXPECT_EQ(d.global.size(), s.global.size());
@@ -211,7 +210,8 @@ TEST(ViewerData, OptionParsers) {
 TEST(ViewerData, RerenderRepeatsTheRendersSettingsWithTheKnobsChanged) {
     // A render made with some --set, as its stats record it...
     apm::Scene first = apm::load_scene(
-        cornell(), {{"image.width", "40"}, {"photons.max_radius", "0.05"}, {"seed", "7"}});
+        cornell(),
+        {{"image.width", "40"}, {"photons.max_radius", "0.05"}, {"seed", "7"}});
     const nlohmann::json& settings = first.settings;
     std::vector<int> values = knob_values(&settings);
     const auto& knobs = rerender_knobs();
@@ -223,6 +223,14 @@ TEST(ViewerData, RerenderRepeatsTheRendersSettingsWithTheKnobsChanged) {
     }
     want["photons"]["global"] = 1234;
     want["mode"] = "conventional";
+    // Stage toggles and the prediction order, set as --set would.
+    ASSERT_TRUE(set_knob(values, "adaptive.aa", "false"));
+    ASSERT_TRUE(set_knob(values, "adaptive.order", "2"));
+    EXPECT_FALSE(set_knob(values, "photons.max_radius", "0.1"));  // not a knob
+    EXPECT_THROW(set_knob(values, "adaptive.order", "3"), std::invalid_argument);
+    EXPECT_THROW(set_knob(values, "sampling.aa", "4x"), std::invalid_argument);
+    want["adaptive"]["aa"] = false;
+    want["adaptive"]["order"] = 2;
     // ...is loaded again with every setting repeated and two knobs changed.
     apm::Scene again = apm::load_scene(cornell(), rerender_overrides(&settings, values));
     EXPECT_EQ(again.settings, want);

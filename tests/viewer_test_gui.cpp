@@ -20,17 +20,17 @@
 
 namespace fs = std::filesystem;
 using namespace apm::viewer;
-namespace syn = apm::viewer::testing;
+namespace syn = apm::viewer::fixtures;
 
 namespace {
 
-struct Run {
+struct CmdResult {
     int code = -1;
     std::string out;  // stdout
 };
 
-Run run(const std::string& cmd) {
-    Run r;
+CmdResult run(const std::string& cmd) {
+    CmdResult r;
     std::FILE* p = ::popen(cmd.c_str(), "r");
     if (!p) return r;
     char buf[4096];
@@ -73,7 +73,7 @@ Png read_png(const std::string& path) {
 }
 
 class TempDir {
-public:
+  public:
     explicit TempDir(const std::string& name)
         : path_(fs::temp_directory_path() /
                 ("apm_viewer_" + name + "_" + std::to_string(getpid()))) {
@@ -84,7 +84,7 @@ public:
     std::string str() const { return path_.string(); }
     std::string file(const std::string& name) const { return (path_ / name).string(); }
 
-private:
+  private:
     fs::path path_;
 };
 
@@ -100,12 +100,14 @@ void expect_aa_overlay(const Png& shot, const apm::Frame& frame, const Png& prev
     for (int y = 0; y < shot.height; ++y)
         for (int x = 0; x < shot.width; ++x) {
             const int ix = x / zoom, iy = y / zoom;
-            const bool set = frame.refine_aa[static_cast<size_t>(iy) * frame.width + ix] > 0;
+            const bool set =
+                frame.refine_aa[static_cast<size_t>(iy) * frame.width + ix] > 0;
             const auto want = set ? magenta : preview.at(ix, iy);
             marked += set;
             if (shot.at(x, y) != want && ++wrong <= 10)
-                ADD_FAILURE() << "screen pixel " << x << "," << y << " (image " << ix << ","
-                              << iy << ", refine.aa " << (set ? "set" : "0") << ")";
+                ADD_FAILURE() << "screen pixel " << x << "," << y << " (image " << ix
+                              << "," << iy << ", refine.aa " << (set ? "set" : "0")
+                              << ")";
         }
     EXPECT_EQ(wrong, 0);
     EXPECT_GT(marked, 0);
@@ -122,8 +124,8 @@ TEST(ViewerGui, ScreenshotShowsTheAAOverlayExactlyWhereRefineAAIsSet) {
     Png preview = read_png(apm::OutputPaths::from_exr(exr).png);
     for (int zoom : {1, 3}) {
         std::string shot = dir.file("shot" + std::to_string(zoom) + ".png");
-        Run r = run(under_x(exr + " --no-ui --overlay aa --opacity 1 --zoom " +
-                            std::to_string(zoom) + " --screenshot " + shot));
+        CmdResult r = run(under_x(exr + " --no-ui --overlay aa --opacity 1 --zoom " +
+                                  std::to_string(zoom) + " --screenshot " + shot));
         ASSERT_EQ(r.code, 0);
         expect_aa_overlay(read_png(shot), s.frame, preview, zoom);
     }
@@ -135,8 +137,9 @@ TEST(ViewerGui, ScreenshotWithPanelsDrawsTheWholeWindow) {
     std::string exr = syn::write_synthetic(s, dir.str(), "r");
     std::string b = syn::write_synthetic(s, dir.str(), "b");
     std::string shot = dir.file("ui.png");
-    Run r = run(under_x(exr + " --compare " + b +
-                        " --overlay all --select 5,5 --window 900x600 --screenshot " + shot));
+    CmdResult r =
+        run(under_x(exr + " --compare " + b +
+                    " --overlay all --select 5,5 --window 900x600 --screenshot " + shot));
     ASSERT_EQ(r.code, 0);
     Png img = read_png(shot);
     ASSERT_EQ(img.width, 900);
@@ -151,7 +154,7 @@ TEST(ViewerGui, InspectPrintsThePixelsValuesAsJson) {
     TempDir dir("inspect");
     auto s = syn::make_synthetic(40, 28);
     std::string exr = syn::write_synthetic(s, dir.str(), "r");
-    Run r = run(viewer() + " " + exr + " --inspect 1,1");  // no X server needed
+    CmdResult r = run(viewer() + " " + exr + " --inspect 1,1");  // no X server needed
     ASSERT_EQ(r.code, 0);
     nlohmann::json j = nlohmann::json::parse(r.out);
     EXPECT_EQ(j["pixel"]["x"], 1);
@@ -172,7 +175,7 @@ TEST(ViewerGui, InspectPrintsThePixelsValuesAsJson) {
     EXPECT_EQ(j["samples"]["light_samples"], 16);
     EXPECT_EQ(j["neighbours"]["message"], "not available in this build");
 
-    r = run(viewer() + " " + exr + " --inspect 10,1");
+    r = run(viewer() + " " + exr + " --inspect 20,1");  // nothing refined
     nlohmann::json k = nlohmann::json::parse(r.out);
     EXPECT_EQ(k["refined"]["aa"], false);
     EXPECT_EQ(k["samples"]["sub_samples"], 1);
@@ -182,18 +185,19 @@ TEST(ViewerGui, InspectPrintsThePixelsValuesAsJson) {
     EXPECT_EQ(r.code, 1);
     EXPECT_EQ(nlohmann::json::parse(r.out)["inside"], false);
     EXPECT_EQ(run(viewer() + " " + exr + " --inspect 4 2>/dev/null").code, 2);
-    EXPECT_EQ(run(viewer() + " " + exr + " --overlay edges --inspect 1,1 2>/dev/null").code, 2);
+    EXPECT_EQ(
+        run(viewer() + " " + exr + " --overlay edges --inspect 1,1 2>/dev/null").code, 2);
 }
 
 // ---- A real render of the engine ----
 
 class ViewerEngine : public ::testing::Test {
-protected:
+  protected:
     static void SetUpTestSuite() {
         dir_ = new TempDir("engine");
         exr_ = dir_->file("cornell.exr");
-        std::string cmd = std::string("'") + APM_ENGINE_EXE + "' render '" + APM_SOURCE_DIR +
-                          "/scenes/cornell.yaml' --quiet -o " + exr_ +
+        std::string cmd = std::string("'") + APM_ENGINE_EXE + "' render '" +
+                          APM_SOURCE_DIR + "/scenes/cornell.yaml' --quiet -o " + exr_ +
                           " --set image.width=30 --set image.height=45"
                           " --set photons.global=5000 --set photons.caustic=2000"
                           " --set sampling.aa=2 --set sampling.light_samples=4";
@@ -218,11 +222,12 @@ TEST_F(ViewerEngine, InspectReportsTheEXRsChannels) {
     ASSERT_TRUE(in);
     const OIIO::ImageSpec spec = in->spec();
     std::vector<float> px(static_cast<size_t>(spec.width) * spec.height * spec.nchannels);
-    ASSERT_TRUE(in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, px.data()));
+    ASSERT_TRUE(
+        in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, px.data()));
     in->close();
     const int x = 17, y = 31;
-    Run r = run(viewer() + " " + exr_ + " --inspect " + std::to_string(x) + "," +
-                std::to_string(y));
+    CmdResult r = run(viewer() + " " + exr_ + " --inspect " + std::to_string(x) + "," +
+                      std::to_string(y));
     ASSERT_EQ(r.code, 0);
     nlohmann::json j = nlohmann::json::parse(r.out);
     ASSERT_EQ(spec.nchannels, 17);
@@ -258,7 +263,8 @@ TEST_F(ViewerEngine, ProjectedPhotonsAreTheEnginesDensityLayer) {
 
 TEST_F(ViewerEngine, ScreenshotOfARenderFollowsItsRefineAA) {
     std::string shot = dir_->file("engine_shot.png");
-    Run r = run(under_x(exr_ + " --no-ui --overlay aa --opacity 1 --zoom 2 --screenshot " + shot));
+    CmdResult r = run(under_x(
+        exr_ + " --no-ui --overlay aa --opacity 1 --zoom 2 --screenshot " + shot));
     ASSERT_EQ(r.code, 0);
     RenderData d = load_render(exr_);
     expect_aa_overlay(read_png(shot), d.frame,
@@ -323,4 +329,47 @@ TEST_F(ViewerEngine, RerenderJobRendersInProcessWithTheKnobsChanged) {
     ASSERT_TRUE(wait_for(job, 600));
     EXPECT_FALSE(job.take_result());
     EXPECT_NE(job.error().find("scene:"), std::string::npos) << job.error();
+}
+
+TEST_F(ViewerEngine, RerenderFromTheViewerReplacesTheImage) {
+    // A 30 x 45 render with AA refinement somewhere...
+    std::string before = dir_->file("before.png"), after = dir_->file("after.png");
+    const std::string common = exr_ + " --no-ui --overlay aa --opacity 1 --screenshot ";
+    ASSERT_EQ(run(under_x(common + before)).code, 0);
+    const std::array<int, 3> magenta{255, 0, 255};
+    auto count = [&](const Png& p) {
+        int n = 0;
+        for (int y = 0; y < p.height; ++y)
+            for (int x = 0; x < p.width; ++x) n += p.at(x, y) == magenta;
+        return n;
+    };
+    EXPECT_GT(count(read_png(before)), 0);
+
+    // ...re-rendered in the viewer at 20 x 30 without supersampling: the window keeps
+    // its size, the new image is centred in it, and no pixel is AA-refined any more.
+    CmdResult r = run(under_x(common + after + " --scene '" + APM_SOURCE_DIR +
+                              "/scenes/cornell.yaml' --rerender --set image.width=20"
+                              " --set image.height=30 --set sampling.aa=1"));
+    ASSERT_EQ(r.code, 0);
+    Png img = read_png(after);
+    ASSERT_EQ(img.width, 30);
+    ASSERT_EQ(img.height, 45);
+    EXPECT_EQ(count(img), 0);
+    const std::array<int, 3> clear{31, 31, 33};  // glClearColor(0.12, 0.12, 0.13)
+    int inside_clear = 0;
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x) {
+            bool inside = x >= 5 && x < 25 && y >= 7 && y < 37;  // fit: zoom 1, centred
+            if (!inside)
+                EXPECT_EQ(img.at(x, y), clear) << x << "," << y;
+            else
+                inside_clear += img.at(x, y) == clear;
+        }
+    EXPECT_LT(inside_clear, 20 * 30 / 2);
+
+    // A bad knob value is a usage error, before any window opens.
+    EXPECT_EQ(
+        run(viewer() + " " + exr_ + " --set sampling.aa=two --inspect 0,0 2>/dev/null")
+            .code,
+        2);
 }

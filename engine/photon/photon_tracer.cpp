@@ -126,7 +126,8 @@ std::vector<abi::PhotonCell> PhotonTracer::launch(abi::EmitBatch b,
 
 void PhotonTracer::run_batch(abi::EmitBatch b, int grid_x, int grid_y,
                              const EmissionSettings& es, const cl::Buffer& targets,
-                             std::vector<abi::Photon>& out, MapStats& stats) {
+                             std::vector<abi::Photon>& out, MapStats& stats,
+                             std::vector<RefinedCell>& refined) {
     b.coarse_cells = grid_x * grid_y;
     b.max_depth = es.refine ? es.max_depth : 0;
     std::vector<abi::PhotonCell> cells;
@@ -140,6 +141,7 @@ void PhotonTracer::run_batch(abi::EmitBatch b, int grid_x, int grid_y,
         b.refine = es.refine && depth < es.max_depth ? 1 : 0;
         std::vector<abi::PhotonCell> queued = launch(b, cells, targets, out, stats);
         stats.refined_cells += static_cast<long long>(queued.size());
+        for (const auto& c : queued) refined.push_back({b.light, b.map, c});
         // ---- Split each queued cell into split x split children ----
         cells.clear();
         const int s = es.split;
@@ -185,7 +187,8 @@ PhotonTraceResult PhotonTracer::trace(const EmissionSettings& settings, uint32_t
         const float pi = std::numbers::pi_v<float>;
         const float extent = l.type == APM_LIGHT_AREA ? pi * l.area : 4 * pi;
         b.power_scale = extent;
-        run_batch(b, gx, gy, settings, no_targets, result.global, result.global_stats);
+        run_batch(b, gx, gy, settings, no_targets, result.global, result.global_stats,
+                  result.refined);
         Vec3 le(l.radiance.x, l.radiance.y, l.radiance.z);
         result.global_stats.emitted_power = result.global_stats.emitted_power + le * extent;
     }
@@ -223,7 +226,8 @@ PhotonTraceResult PhotonTracer::trace(const EmissionSettings& settings, uint32_t
                 b.max_bounces = settings.max_bounces;
                 b.num_targets = static_cast<int>(targets.size());
                 b.ray_epsilon = ray_epsilon_;
-                run_batch(b, gx, gy, settings, tbuf, result.caustic, result.caustic_stats);
+                run_batch(b, gx, gy, settings, tbuf, result.caustic, result.caustic_stats,
+                          result.refined);
             }
         }
     }

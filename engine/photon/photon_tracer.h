@@ -20,9 +20,16 @@ struct MapStats {
     long long rays = 0;           // rays traced for this map
 };
 
+// A cell that was refined: which light and map it belonged to, and the cell.
+struct RefinedCell {
+    int light, map;
+    abi::PhotonCell cell;
+};
+
 struct PhotonTraceResult {
     std::vector<abi::Photon> caustic, global;
     MapStats caustic_stats, global_stats;
+    std::vector<RefinedCell> refined;  // every refined cell, coarse ones first
     double seconds = 0;
 };
 
@@ -59,7 +66,7 @@ private:
     // children of the cells the kernel queued for refinement.
     void run_batch(abi::EmitBatch batch, int grid_x, int grid_y, const EmissionSettings& es,
                    const cl::Buffer& targets, std::vector<abi::Photon>& out,
-                   MapStats& stats);
+                   MapStats& stats, std::vector<RefinedCell>& refined);
     // One kernel launch over `cells`; appends the stored photons (in path order) and
     // returns the queued cells (in path order).
     std::vector<abi::PhotonCell> launch(abi::EmitBatch b, const std::vector<abi::PhotonCell>& cells,

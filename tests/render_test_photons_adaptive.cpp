@@ -1,0 +1,128 @@
+// Step 1's adaptive emission against independent truth: refined cells against the
+// cells whose corners really see different objects (float64 brute force), and the
+// power reaching each surface against conventional emission.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <set>
+
+#include "engine/cl/device_scene.h"
+#include "engine/photon/photon_map.h"
+#include "engine/photon/photon_tracer.h"
+#include "engine/render/compile.h"
+#include "tests/geometry64.h"
+
+namespace apm {
+namespace {
+
+using namespace apm::test;
+
+PhotonTraceResult trace(const Scene& scene) {
+    CompiledScene cs = compile_scene(scene);
+    ClContext cl;
+    DeviceScene dev(cl, cs.bvh.nodes, cs.prims, cs.materials, cs.lights, cs.camera);
+    PhotonTracer tracer(cl, dev, cs.lights, cs.caustic_targets, cs.ray_epsilon,
+                        "-DPARAM_DUAL_ORDER=" + std::to_string(scene.adaptive.order));
+    return tracer.trace(emission_for(scene), scene.seed);
+}
+
+// A point light over a floor, a sphere and a small quad: seen from the light, the
+// silhouettes of the sphere and the quad and the floor's outline are the edges.
+const char* kEdges = R"(
+materials: {floor: {type: diffuse, albedo: 0.5}, grey: {type: diffuse, albedo: 0.5}}
+shapes:
+  - {type: quad, corner: [-4, 0, 4], edge1: [8, 0, 0], edge2: [0, 0, -8], material: floor}
+  - {type: sphere, center: [0.8, 0.6, 0.2], radius: 0.4, material: grey}
+  - {type: quad, corner: [-1.2, 1.0, -0.3], edge1: [0.6, 0, 0], edge2: [0, 0, 0.6], material: grey}
+lights:
+  - {type: point, position: [0, 3, 0], intensity: 5}
+adaptive: {global: 40000, caustic: 0, max_depth: 1}
+mode: adaptive
+)";
+
+// The direction of point-light cell-domain point (s1, s2): math.h's
+// Sample_UniformSphere, restated in float64.
+V sphere_dir(double s1, double s2) {
+    double z = 1 - 2 * s1, r = std::sqrt(std::max(0.0, 1 - z * z)), phi = 2 * M_PI * s2;
+    return {r * std::cos(phi), r * std::sin(phi), z};
+}
+
+void check_edges(int order) {
+    Scene scene = load_scene_from_string(kEdges, "edges.yaml",
+                                         {{"adaptive.order", std::to_string(order)}});
+    PhotonTraceResult r = trace(scene);
+    int gx, gy;
+    stratify(scene.adaptive.global, gx, gy);
+    std::set<std::pair<int, int>> refined;
+    for (const auto& rc : r.refined)
+        if (rc.cell.depth == 0)
+            refined.insert({int(std::lround(rc.cell.u0 * gx)), int(std::lround(rc.cell.v0 * gy))});
+    const V o = v(scene.point_lights[0].position);
+    int straddle = 0, found = 0;
+    for (int cy = 0; cy < gy; ++cy) {
+        for (int cx = 0; cx < gx; ++cx) {
+            int first = cast(scene, o, sphere_dir(double(cx) / gx, double(cy) / gy)).object;
+            bool edge = false;
+            for (int c = 1; c < 4; ++c) {
+                V d = sphere_dir(double(cx + (c & 1)) / gx, double(cy + (c >> 1)) / gy);
+                edge |= cast(scene, o, d).object != first;
+            }
+            straddle += edge;
+            found += edge && refined.count({cx, cy});
+        }
+    }
+    double recall = double(found) / straddle, precision = double(found) / refined.size();
+    std::printf("order %d: %d of %d coarse cells straddle an edge; %zu refined; recall %.3f, "
+                "precision %.3f\n",
+                order, straddle, gx * gy, refined.size(), recall, precision);
+    ASSERT_GT(straddle, 200);
+    EXPECT_GT(recall, 0.9);
+    EXPECT_GT(precision, 0.5);
+}
+
+TEST(AdaptivePhotons, RefinedCellsAreTheCellsThatStraddleEdgesFirstOrder) { check_edges(1); }
+TEST(AdaptivePhotons, RefinedCellsAreTheCellsThatStraddleEdgesSecondOrder) { check_edges(2); }
+
+// First-hit power per surface orientation (the stored normal's dominant axis and sign,
+// spheres apart), adaptive vs conventional: both are unbiased estimates of the same
+// flux, so they agree within their Monte Carlo error.
+void check_flux(const std::string& path) {
+    auto bins = [](const PhotonTraceResult& r) {
+        std::array<double, 7> b{};
+        std::array<double, 7> b2{};
+        for (const auto& p : r.global) {
+            if ((p.info & APM_PHOTON_BOUNCE_MASK) != 0) continue;
+            Vec3 n = decode_oct(p.normal_oct);
+            int axis = std::fabs(n.x) > 0.999f ? 0 : std::fabs(n.y) > 0.999f ? 1
+                     : std::fabs(n.z) > 0.999f ? 2 : 3;
+            int bin = axis == 3 ? 6 : 2 * axis + (n[axis] > 0);
+            double w = luminance(Vec3(p.power.x, p.power.y, p.power.z));
+            b[bin] += w;
+            b2[bin] += w * w;
+        }
+        return std::make_pair(b, b2);
+    };
+    Scene conv = load_scene(path, {{"mode", "conventional"}, {"photons.global", "100000"},
+                                   {"photons.caustic", "0"}});
+    Scene adap = load_scene(path, {{"mode", "adaptive"}, {"adaptive.global", "20000"},
+                                   {"adaptive.caustic", "0"}, {"seed", "5"}});
+    auto [c, c2] = bins(trace(conv));
+    auto [a, a2] = bins(trace(adap));
+    for (int k = 0; k < 7; ++k) {
+        // Var of a sum of independent photon powers <= sum of squares.
+        double sigma = std::sqrt(c2[k] + a2[k]);
+        std::printf("%s bin %d: conventional %.4f, adaptive %.4f (sigma %.4f)\n", path.c_str(),
+                    k, c[k], a[k], sigma);
+        EXPECT_NEAR(a[k], c[k], 5 * sigma + 1e-9) << "bin " << k;
+    }
+}
+
+TEST(AdaptivePhotons, FluxPerSurfaceMatchesConventionalCornell) {
+    check_flux("scenes/cornell.yaml");
+}
+TEST(AdaptivePhotons, FluxPerSurfaceMatchesConventionalManySpheres) {
+    check_flux("scenes/many_spheres.yaml");
+}
+
+}  // namespace
+}  // namespace apm
