@@ -1,12 +1,12 @@
 // Kernels of the dual-number cost benchmark (tests/bench/bench_footprint.cpp): the same
 // rays traced by plain-float traversal (Bvh_Traverse) and by the footprint traversal with
-// derivatives (footprint.h), built with PARAM_DUAL_ORDER=1 and 2. Each writes a result that
-// depends on all of its work, so that nothing is optimised away.
+// derivatives (footprint.h), built with PARAM_DUAL_ORDER=1 and 2. Each writes a result
+// that depends on all of its work, so that nothing is optimised away.
 #include "apm/footprint.h"
 
 // ---- Primary rays: one per pixel centre ----
-// points: the hit point lifted off the surface (xyz) and 1, or w = 0 on a miss; they are the
-// origins of the shadow benchmark.
+// points: the hit point lifted off the surface (xyz) and 1, or w = 0 on a miss; they are
+// the origins of the shadow benchmark.
 __kernel void Bench_Primary(__global const BvhNode* nodes, __global const Prim* prims,
                             __global const Camera* camera, float eps, __global int* out,
                             __global float4* points) {
@@ -87,8 +87,8 @@ __kernel void Bench_FootprintShadow(__global const BvhNode* nodes,
 // Plain: reflect at mirrors, refract at dielectrics (reflect at TIR), up to the first
 // non-specular hit or 8 hops; out: the object codes' hash.
 __kernel void Bench_Path(__global const BvhNode* nodes, __global const Prim* prims,
-                         __global const Material* materials, __global const Camera* camera,
-                         float eps, __global int* out) {
+                         __global const Material* materials,
+                         __global const Camera* camera, float eps, __global int* out) {
     int i = get_global_id(0);
     int n = camera->width * camera->height;
     if (i >= n) return;
@@ -125,7 +125,8 @@ __kernel void Bench_Path(__global const BvhNode* nodes, __global const Prim* pri
 }
 
 // With derivatives and the 4 pixel corners (Predict_Path, same branch choice).
-__kernel void Bench_FootprintPath(__global const BvhNode* nodes, __global const Prim* prims,
+__kernel void Bench_FootprintPath(__global const BvhNode* nodes,
+                                  __global const Prim* prims,
                                   __global const Material* materials,
                                   __global const Camera* camera, float eps,
                                   __global int* out) {

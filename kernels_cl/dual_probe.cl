@@ -11,7 +11,7 @@ APM_INLINE void Store3(DVec3 v, __global float* out) {
 }
 
 // ---- Operations ----
-#define PROBE_OPS 28  // output slots per item, 3 duals (30 floats) each
+#define PROBE_OPS 29  // output slots per item, 3 duals (30 floats) each
 
 // in: s0, s1, s2 (the seed point) and eta per item. The test mirrors these expressions.
 __kernel void Probe_Ops(__global const float* in, __global float* out, int n) {
@@ -61,6 +61,7 @@ __kernel void Probe_Ops(__global const float* in, __global float* out, int n) {
     OUT1(25, Dual_DivF(Dual_AddF(Dual_Scale(a, 2.0f), 1.0f), 3.0f));
     OUT3(26, DVec3_CrossF(va, (float3)(0.3f, -0.2f, 0.9f)));
     OUT1(27, DVec3_DotF(vb, (float3)(0.3f, -0.2f, 0.9f)));
+    OUT1(28, Dual_FresnelDielectric(-DVec3_Dot(d, nn), eta));  // = slot 23
 #undef OUT1
 #undef OUT3
 }
@@ -121,10 +122,11 @@ __kernel void Probe_Offsets(__global const float* in, __global float* out) {
 
 // in per item (28 floats): s (3), o0 (3), d0 (3), Jo (9, row-major), Jd (9), prim index.
 // The ray is o = o0 + Jo s, d = normalize(d0 + Jd s). Out: the smooth quantities (sphere:
-// b, c, disc; planar: t, u, v, hit or miss), then at a hit t, u, v, x (3), n (3), reflected
-// d (3), refracted d (3), fresnel; flags: hit, tir.
+// b, c, disc; planar: t, u, v, hit or miss), then at a hit t, u, v, x (3), n (3),
+// reflected d (3), refracted d (3), fresnel; flags: hit, tir.
 __kernel void Probe_Intersect(__global const Prim* prims, __global const float* in,
-                              float ior, __global float* out, __global int* flags, int n) {
+                              float ior, __global float* out, __global int* flags,
+                              int n) {
     int i = get_global_id(0);
     if (i >= n) return;
     __global const float* q = in + 28 * i;
@@ -137,10 +139,11 @@ __kernel void Probe_Intersect(__global const Prim* prims, __global const float* 
                                   jo[3] * s.x + jo[4] * s.y + jo[5] * s.z,
                                   jo[6] * s.x + jo[7] * s.y + jo[8] * s.z),
                        o0);
-    ray.d = DVec3_Normalize(DVec3_AddF(DVec3_Make(jd[0] * s.x + jd[1] * s.y + jd[2] * s.z,
-                                                  jd[3] * s.x + jd[4] * s.y + jd[5] * s.z,
-                                                  jd[6] * s.x + jd[7] * s.y + jd[8] * s.z),
-                                       d0));
+    ray.d =
+        DVec3_Normalize(DVec3_AddF(DVec3_Make(jd[0] * s.x + jd[1] * s.y + jd[2] * s.z,
+                                              jd[3] * s.x + jd[4] * s.y + jd[5] * s.z,
+                                              jd[6] * s.x + jd[7] * s.y + jd[8] * s.z),
+                                   d0));
     ray.tmin = 1e-4f;
     ray.tmax = INFINITY;
     int pi = (int)q[27];
@@ -189,8 +192,8 @@ __kernel void Probe_Camera(__global const Camera* camera, __global const float* 
 // ---- Footprint traversal and path predictions ----
 // Item inputs: mode 0 (photon): PL (3), PN (3); offsets Offsets_Square(PN - PL, h).
 // Mode 1/2 (camera): x, y (pixels), 4 floats unused; offsets Offsets_Pixel(mode == 2).
-APM_INLINE DRay Probe_Ray(__global const Camera* camera, __global const float* q, int mode,
-                          float h, float eps, Offsets* o) {
+APM_INLINE DRay Probe_Ray(__global const Camera* camera, __global const float* q,
+                          int mode, float h, float eps, Offsets* o) {
     if (mode == 0) {
         float3 pl = vload3(0, q), pn = vload3(1, q);
         *o = Offsets_Square(normalize(pn - pl), h);
@@ -204,8 +207,8 @@ APM_INLINE DRay Probe_Ray(__global const Camera* camera, __global const float* q
 // out_t: 8 predicted distances.
 __kernel void Probe_Footprint(__global const BvhNode* nodes, __global const Prim* prims,
                               __global const Camera* camera, __global const float* in,
-                              int mode, float h, __global int* out_i, __global float* out_t,
-                              int n) {
+                              int mode, float h, __global int* out_i,
+                              __global float* out_t, int n) {
     int i = get_global_id(0);
     if (i >= n) return;
     Offsets o;
@@ -223,10 +226,10 @@ __kernel void Probe_Footprint(__global const BvhNode* nodes, __global const Prim
 // A whole chain: out_i per item: disagree, code, length, nodes, objects[8]; out_f: the
 // last hit's t and x (4 duals).
 __kernel void Probe_Path(__global const BvhNode* nodes, __global const Prim* prims,
-                         __global const Material* materials, __global const Camera* camera,
-                         __global const float* in, int mode, float h, int max_hops,
-                         uint refract_bits, __global int* out_i, __global float* out_f,
-                         int n) {
+                         __global const Material* materials,
+                         __global const Camera* camera, __global const float* in,
+                         int mode, float h, int max_hops, uint refract_bits,
+                         __global int* out_i, __global float* out_f, int n) {
     int i = get_global_id(0);
     if (i >= n) return;
     Offsets o;
@@ -251,16 +254,15 @@ __kernel void Probe_Path(__global const BvhNode* nodes, __global const Prim* pri
 // Area light: in per item x (3), n (3), wo (3), material index. Out per item: shade,
 // shadow, highlight, shade_diff, shadow_diff, highlight_diff.
 __kernel void Probe_Light(__global const BvhNode* nodes, __global const Prim* prims,
-                          __global const Material* materials, __global const Light* lights,
-                          __global const float* in, float threshold, __global int* out,
-                          int n) {
+                          __global const Material* materials,
+                          __global const Light* lights, __global const float* in,
+                          float threshold, __global int* out, int n) {
     int i = get_global_id(0);
     if (i >= n) return;
     __global const float* q = in + 10 * i;
     SceneRef s = {nodes, prims};
-    LightPrediction r =
-        Predict_AreaLight(s, lights, materials + (int)q[9], vload3(0, q), vload3(1, q),
-                          vload3(2, q), threshold, 0.0f);
+    LightPrediction r = Predict_AreaLight(s, lights, materials + (int)q[9], vload3(0, q),
+                                          vload3(1, q), vload3(2, q), threshold, 0.0f);
     __global int* w = out + 6 * i;
     w[0] = r.shade;
     w[1] = r.shadow;

@@ -15,7 +15,8 @@ inline V add(V a, V b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
 inline V mul(V a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
 inline double dot(V a, V b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 inline V cross(V a, V b) {
-    return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+    return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0]};
 }
 inline V norm(V a) { return mul(a, 1 / std::sqrt(dot(a, a))); }
 inline V v(Vec3 a) { return {a.x, a.y, a.z}; }
@@ -54,7 +55,8 @@ inline Hit64 cast(const Scene& s, V o, V d) {
         if (disc < 0) continue;
         double t = -b - std::sqrt(disc);
         if (t <= 1e-9) t = -b + std::sqrt(disc);
-        if (t > 1e-9 && t < h.t) h = {sp.object, t, norm(sub(add(o, mul(d, t)), v(sp.center)))};
+        if (t > 1e-9 && t < h.t)
+            h = {sp.object, t, norm(sub(add(o, mul(d, t)), v(sp.center)))};
     }
     for (const auto& q : s.quads) {
         V e1 = v(q.edge1), e2 = v(q.edge2), n = cross(e1, e2);
@@ -69,6 +71,5 @@ inline Hit64 cast(const Scene& s, V o, V d) {
     }
     return h;
 }
-
 
 }  // namespace apm::test

@@ -13,13 +13,26 @@ namespace {
 using namespace abi;
 
 TEST(Abi, HostAndDeviceLayoutsAgree) {
-    const std::vector<int> host = {
-        sizeof(Float3), sizeof(Material), sizeof(Prim), sizeof(BvhNode), sizeof(Light),
-        sizeof(Camera), sizeof(Photon), sizeof(EmitBatch), sizeof(CausticTarget),
-        sizeof(EyeParams), sizeof(HitRecord), sizeof(PhotonCell),
-        offsetof(Material, type), offsetof(Prim, material), offsetof(Prim, n),
-        offsetof(Light, radiance), offsetof(Photon, info), offsetof(HitRecord, wo),
-        offsetof(EmitBatch, power_scale), offsetof(EyeParams, light_samples_y)};
+    const std::vector<int> host = {sizeof(Float3),
+                                   sizeof(Material),
+                                   sizeof(Prim),
+                                   sizeof(BvhNode),
+                                   sizeof(Light),
+                                   sizeof(Camera),
+                                   sizeof(Photon),
+                                   sizeof(EmitBatch),
+                                   sizeof(CausticTarget),
+                                   sizeof(EyeParams),
+                                   sizeof(HitRecord),
+                                   sizeof(PhotonCell),
+                                   offsetof(Material, type),
+                                   offsetof(Prim, material),
+                                   offsetof(Prim, n),
+                                   offsetof(Light, radiance),
+                                   offsetof(Photon, info),
+                                   offsetof(HitRecord, wo),
+                                   offsetof(EmitBatch, power_scale),
+                                   offsetof(EyeParams, light_samples_y)};
     ClContext cl;
     cl::Kernel probe(cl.build("abi_probe.cl"), "Abi_Probe");
     cl::Buffer out(cl.context(), CL_MEM_WRITE_ONLY, host.size() * sizeof(int));

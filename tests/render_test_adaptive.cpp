@@ -106,7 +106,8 @@ TEST(AdaptiveLight, HighlightMarksSurroundTheHighlightBorder) {
             double lo = INFINITY, hi = -INFINITY;
             for (int j = 0; j <= 16; ++j)
                 for (int i = 0; i <= 16; ++i) {
-                    V q = add(v(L.corner), add(mul(v(L.edge1), i / 16.0), mul(v(L.edge2), j / 16.0)));
+                    V q = add(v(L.corner),
+                              add(mul(v(L.edge1), i / 16.0), mul(v(L.edge2), j / 16.0)));
                     V wi = norm(sub(q, p));
                     V refl = sub(mul(n, 2 * dot(wi, n)), wi);
                     double c = std::max(0.0, dot(refl, wo));
@@ -118,11 +119,12 @@ TEST(AdaptiveLight, HighlightMarksSurroundTheHighlightBorder) {
         }
     }
     Agreement a = compare(truth, flagged, w, h);
-    std::printf("highlight border: %d pixels, %d flagged; covered %.3f, flagged outside %.3f\n",
-                a.truth, a.flagged, a.covered, a.outside);
+    std::printf(
+        "highlight border: %d pixels, %d flagged; covered %.3f, flagged outside %.3f\n",
+        a.truth, a.flagged, a.covered, a.outside);
     ASSERT_GT(a.truth, 30);
     EXPECT_GT(a.covered, 0.8);
-    EXPECT_LT(a.outside, 0.25);
+    EXPECT_LT(a.outside, 0.15);
 }
 
 TEST(AdaptiveAA, SupersampledPixelsFollowTheSilhouettes) {
@@ -134,11 +136,13 @@ TEST(AdaptiveAA, SupersampledPixelsFollowTheSilhouettes) {
     std::vector<char> truth(w * h, 0), flagged(w * h, 0);
     for (int y = 0; y < h; ++y) {
         for (int x = 0; x < w; ++x) {
-            // A pixel straddles an edge when its centre and corners see different objects.
+            // A pixel straddles an edge when its centre and corners see different
+            // objects.
             int centre = cast(scene, cam.o, cam.dir(x + 0.5, y + 0.5)).object;
             bool edge = false;
             for (int c = 0; c < 4; ++c)
-                edge |= cast(scene, cam.o, cam.dir(x + (c & 1), y + (c >> 1))).object != centre;
+                edge |= cast(scene, cam.o, cam.dir(x + (c & 1), y + (c >> 1))).object !=
+                        centre;
             truth[y * w + x] = edge;
             flagged[y * w + x] = r.frame.refine_aa[y * w + x] > 0;
         }
@@ -172,10 +176,11 @@ double relative_mse(const std::vector<float>& a, const std::vector<float>& r) {
 // 5x fewer coarse photons, so its photon-map noise is larger: sqrt((1 + 5) / 2) ~ 1.7x
 // in RMS if photon noise dominated; the factor 2.5 below leaves room for that).
 TEST(AdaptiveImage, AgreesWithConventionalWithinSeedNoise) {
-    std::vector<Override> base = {{"image.width", "60"},         {"image.height", "90"},
-                                  {"photons.global", "50000"},   {"photons.caustic", "5000"},
-                                  {"adaptive.global", "10000"},  {"adaptive.caustic", "1000"},
-                                  {"sampling.light_samples", "16"}};
+    std::vector<Override> base = {
+        {"image.width", "60"},           {"image.height", "90"},
+        {"photons.global", "50000"},     {"photons.caustic", "5000"},
+        {"adaptive.global", "10000"},    {"adaptive.caustic", "1000"},
+        {"sampling.light_samples", "16"}};
     auto with = [&](std::vector<Override> extra) {
         extra.insert(extra.begin(), base.begin(), base.end());
         return extra;
@@ -188,9 +193,10 @@ TEST(AdaptiveImage, AgreesWithConventionalWithinSeedNoise) {
     double diff = relative_mse(ad.frame.beauty, c1.frame.beauty);
     double direct_noise = relative_mse(c2.frame.direct, c1.frame.direct);
     double direct_diff = relative_mse(ad.frame.direct, c1.frame.direct);
-    std::printf("relMSE vs conventional seed 1: conventional seed 2 %.5f, adaptive %.5f "
-                "(ratio %.2f); direct layer %.5f vs %.5f\n",
-                noise, diff, diff / noise, direct_noise, direct_diff);
+    std::printf(
+        "relMSE vs conventional seed 1: conventional seed 2 %.5f, adaptive %.5f "
+        "(ratio %.2f); direct layer %.5f vs %.5f\n",
+        noise, diff, diff / noise, direct_noise, direct_diff);
     EXPECT_LT(diff, 2.5 * 2.5 * noise);  // 2.5x in RMS
     EXPECT_LT(direct_diff, 2.5 * 2.5 * direct_noise + 1e-4);
 }

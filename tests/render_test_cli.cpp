@@ -1,9 +1,9 @@
 // End-to-end: the apm-engine binary on small versions of the shipped scenes, and its
 // handling of bad input (one "error:" line, non-zero exit, nothing written).
+#include <OpenImageIO/imageio.h>
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
-#include <OpenImageIO/imageio.h>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -63,7 +63,7 @@ std::vector<float> read_exr(const fs::path& p, std::vector<std::string>& names, 
 TEST(Cli, RendersCornellWithStatsAndSaneImage) {
     fs::path d = fresh_dir("cornell");
     CliRun r = run(fmt::format("render scenes/cornell.yaml --mode conventional {} -o {}",
-                            kSmall, (d / "c.exr").string()));
+                               kSmall, (d / "c.exr").string()));
     ASSERT_EQ(r.status, 0) << r.err;
     for (const char* f : {"c.exr", "c.png", "c.stats.json", "c.photons"})
         EXPECT_GT(fs::file_size(d / f), 0u) << f;
@@ -123,9 +123,10 @@ TEST(Cli, RendersCornellWithStatsAndSaneImage) {
 TEST(Cli, SameImageWhateverTheThreadCount) {
     fs::path d = fresh_dir("threads");
     for (int t : {1, 2}) {
-        CliRun r = run(fmt::format("render scenes/cornell.yaml --mode conventional {} "
-                                "--threads {} -o {}",
-                                kSmall, t, (d / fmt::format("t{}.exr", t)).string()));
+        CliRun r =
+            run(fmt::format("render scenes/cornell.yaml --mode conventional {} "
+                            "--threads {} -o {}",
+                            kSmall, t, (d / fmt::format("t{}.exr", t)).string()));
         ASSERT_EQ(r.status, 0) << r.err;
     }
     std::vector<std::string> n1, n2;
@@ -135,9 +136,10 @@ TEST(Cli, SameImageWhateverTheThreadCount) {
     ASSERT_EQ(a.size(), b.size());
     EXPECT_TRUE(a == b) << "images differ between --threads 1 and --threads 2";
     // And a different seed gives a different image (the seed is really used).
-    CliRun r = run(fmt::format("render scenes/cornell.yaml --mode conventional {} --seed 7 "
-                            "-o {}",
-                            kSmall, (d / "s7.exr").string()));
+    CliRun r =
+        run(fmt::format("render scenes/cornell.yaml --mode conventional {} --seed 7 "
+                        "-o {}",
+                        kSmall, (d / "s7.exr").string()));
     ASSERT_EQ(r.status, 0) << r.err;
     EXPECT_FALSE(read_exr(d / "s7.exr", n1, w, h) == a);
 }
@@ -149,7 +151,7 @@ TEST(Cli, BadSceneIsOneErrorLineAndWritesNothing) {
                                      "  - {type: sphere, center: [0,0,0], radius: -1, "
                                      "material: nope}\n";
     CliRun r = run(fmt::format("render {} -o {}", (d / "bad.yaml").string(),
-                            (d / "out.exr").string()));
+                               (d / "out.exr").string()));
     EXPECT_NE(r.status, 0);
     EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
     EXPECT_NE(r.err.find("bad.yaml:3:"), std::string::npos) << r.err;
@@ -160,7 +162,7 @@ TEST(Cli, BadSceneIsOneErrorLineAndWritesNothing) {
 TEST(Cli, BadOverrideAndUnwritableOutput) {
     fs::path d = fresh_dir("unwritable");
     CliRun r = run("render scenes/cornell.yaml --set image.widht=3 -o " +
-                (d / "x.exr").string());
+                   (d / "x.exr").string());
     EXPECT_NE(r.status, 0);
     EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
     // A regular file where the output folder should be: the folder cannot exist.

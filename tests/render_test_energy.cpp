@@ -13,7 +13,8 @@ namespace {
 
 // A closed 2 x 2 x 2 box of one diffuse albedo with a point light inside: every photon
 // hits a wall first, and Russian roulette at albedo rho stores on average
-// sum_k rho^k = 1 / (1 - rho) photons per emitted photon, each carrying its emitted power.
+// sum_k rho^k = 1 / (1 - rho) photons per emitted photon, each carrying its emitted
+// power.
 std::string furnace(double albedo, const char* light) {
     return fmt::format(R"(
 materials: {{wall: {{type: diffuse, albedo: {}}}}}
@@ -129,8 +130,9 @@ TEST(Energy, AdaptiveRefinementKeepsEmittedPowerExact) {
           "{type: area, center: [0, 0.99, 0], edge1: [0.5, 0, 0], edge2: [0, 0, 0.5], "
           "radiance: 2}"}) {
         std::string yaml = furnace(0.5, light);
-        yaml.replace(yaml.find("mode: conventional"), 18,
-                     "mode: adaptive\nadaptive: {global: 20000, caustic: 0, max_depth: 4}");
+        yaml.replace(
+            yaml.find("mode: conventional"), 18,
+            "mode: adaptive\nadaptive: {global: 20000, caustic: 0, max_depth: 4}");
         Traced t = trace(yaml);
         const auto& g = t.result.global_stats;
         EXPECT_GT(g.refined_cells, 100) << "the sphere's silhouette must be refined";
@@ -140,10 +142,12 @@ TEST(Energy, AdaptiveRefinementKeepsEmittedPowerExact) {
         for (const auto& p : t.result.global) {
             if ((p.info & APM_PHOTON_BOUNCE_MASK) != 0) continue;
             first += luminance(Vec3(p.power.x, p.power.y, p.power.z));
-            depth_max = std::max<int>(depth_max, (p.info >> APM_PHOTON_DEPTH_SHIFT) & 0xff);
+            depth_max =
+                std::max<int>(depth_max, (p.info >> APM_PHOTON_DEPTH_SHIFT) & 0xff);
         }
-        std::printf("refined %lld cells, deepest %d, first-hit power / light power %.6f\n",
-                    g.refined_cells, depth_max, first / luminance(t.light_power));
+        std::printf(
+            "refined %lld cells, deepest %d, first-hit power / light power %.6f\n",
+            g.refined_cells, depth_max, first / luminance(t.light_power));
         EXPECT_EQ(depth_max, 4);
         EXPECT_NEAR(first / luminance(t.light_power), 1.0, 1e-4);
     }

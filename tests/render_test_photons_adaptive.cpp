@@ -56,12 +56,14 @@ void check_edges(int order) {
     std::set<std::pair<int, int>> refined;
     for (const auto& rc : r.refined)
         if (rc.cell.depth == 0)
-            refined.insert({int(std::lround(rc.cell.u0 * gx)), int(std::lround(rc.cell.v0 * gy))});
+            refined.insert(
+                {int(std::lround(rc.cell.u0 * gx)), int(std::lround(rc.cell.v0 * gy))});
     const V o = v(scene.point_lights[0].position);
     int straddle = 0, found = 0;
     for (int cy = 0; cy < gy; ++cy) {
         for (int cx = 0; cx < gx; ++cx) {
-            int first = cast(scene, o, sphere_dir(double(cx) / gx, double(cy) / gy)).object;
+            int first =
+                cast(scene, o, sphere_dir(double(cx) / gx, double(cy) / gy)).object;
             bool edge = false;
             for (int c = 1; c < 4; ++c) {
                 V d = sphere_dir(double(cx + (c & 1)) / gx, double(cy + (c >> 1)) / gy);
@@ -72,16 +74,21 @@ void check_edges(int order) {
         }
     }
     double recall = double(found) / straddle, precision = double(found) / refined.size();
-    std::printf("order %d: %d of %d coarse cells straddle an edge; %zu refined; recall %.3f, "
-                "precision %.3f\n",
-                order, straddle, gx * gy, refined.size(), recall, precision);
+    std::printf(
+        "order %d: %d of %d coarse cells straddle an edge; %zu refined; recall %.3f, "
+        "precision %.3f\n",
+        order, straddle, gx * gy, refined.size(), recall, precision);
     ASSERT_GT(straddle, 200);
     EXPECT_GT(recall, 0.9);
     EXPECT_GT(precision, 0.5);
 }
 
-TEST(AdaptivePhotons, RefinedCellsAreTheCellsThatStraddleEdgesFirstOrder) { check_edges(1); }
-TEST(AdaptivePhotons, RefinedCellsAreTheCellsThatStraddleEdgesSecondOrder) { check_edges(2); }
+TEST(AdaptivePhotons, RefinedCellsAreTheCellsThatStraddleEdgesFirstOrder) {
+    check_edges(1);
+}
+TEST(AdaptivePhotons, RefinedCellsAreTheCellsThatStraddleEdgesSecondOrder) {
+    check_edges(2);
+}
 
 // First-hit power per surface orientation (the stored normal's dominant axis and sign,
 // spheres apart), adaptive vs conventional: both are unbiased estimates of the same
@@ -93,8 +100,10 @@ void check_flux(const std::string& path) {
         for (const auto& p : r.global) {
             if ((p.info & APM_PHOTON_BOUNCE_MASK) != 0) continue;
             Vec3 n = decode_oct(p.normal_oct);
-            int axis = std::fabs(n.x) > 0.999f ? 0 : std::fabs(n.y) > 0.999f ? 1
-                     : std::fabs(n.z) > 0.999f ? 2 : 3;
+            int axis = std::fabs(n.x) > 0.999f   ? 0
+                       : std::fabs(n.y) > 0.999f ? 1
+                       : std::fabs(n.z) > 0.999f ? 2
+                                                 : 3;
             int bin = axis == 3 ? 6 : 2 * axis + (n[axis] > 0);
             double w = luminance(Vec3(p.power.x, p.power.y, p.power.z));
             b[bin] += w;
@@ -102,17 +111,20 @@ void check_flux(const std::string& path) {
         }
         return std::make_pair(b, b2);
     };
-    Scene conv = load_scene(path, {{"mode", "conventional"}, {"photons.global", "100000"},
+    Scene conv = load_scene(path, {{"mode", "conventional"},
+                                   {"photons.global", "100000"},
                                    {"photons.caustic", "0"}});
-    Scene adap = load_scene(path, {{"mode", "adaptive"}, {"adaptive.global", "20000"},
-                                   {"adaptive.caustic", "0"}, {"seed", "5"}});
+    Scene adap = load_scene(path, {{"mode", "adaptive"},
+                                   {"adaptive.global", "20000"},
+                                   {"adaptive.caustic", "0"},
+                                   {"seed", "5"}});
     auto [c, c2] = bins(trace(conv));
     auto [a, a2] = bins(trace(adap));
     for (int k = 0; k < 7; ++k) {
         // Var of a sum of independent photon powers <= sum of squares.
         double sigma = std::sqrt(c2[k] + a2[k]);
-        std::printf("%s bin %d: conventional %.4f, adaptive %.4f (sigma %.4f)\n", path.c_str(),
-                    k, c[k], a[k], sigma);
+        std::printf("%s bin %d: conventional %.4f, adaptive %.4f (sigma %.4f)\n",
+                    path.c_str(), k, c[k], a[k], sigma);
         EXPECT_NEAR(a[k], c[k], 5 * sigma + 1e-9) << "bin " << k;
     }
 }

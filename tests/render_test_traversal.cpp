@@ -25,8 +25,10 @@ std::vector<abi::Prim> random_prims(std::mt19937& rng) {
         p.p0 = f3(pos(rng), pos(rng), pos(rng));
         p.e1 = f3(s * pos(rng), s * pos(rng), s * pos(rng));
         p.e2 = f3(s * pos(rng), s * pos(rng), s * pos(rng));
-        float nx = p.e1.y * p.e2.z - p.e1.z * p.e2.y, ny = p.e1.z * p.e2.x - p.e1.x * p.e2.z,
-              nz = p.e1.x * p.e2.y - p.e1.y * p.e2.x, l = std::sqrt(nx * nx + ny * ny + nz * nz);
+        float nx = p.e1.y * p.e2.z - p.e1.z * p.e2.y,
+              ny = p.e1.z * p.e2.x - p.e1.x * p.e2.z,
+              nz = p.e1.x * p.e2.y - p.e1.y * p.e2.x,
+              l = std::sqrt(nx * nx + ny * ny + nz * nz);
         p.n = f3(nx / l, ny / l, nz / l);
         return p;
     };
@@ -94,7 +96,8 @@ TEST(Traversal, MatchesEmbreeOnRandomRays) {
     for (int i = 0; i < n; ++i) {
         const float* r = &rays[8 * i];
         RTCRayHit rh{};
-        rh.ray.org_x = r[0], rh.ray.org_y = r[1], rh.ray.org_z = r[2], rh.ray.tnear = r[3];
+        rh.ray.org_x = r[0], rh.ray.org_y = r[1], rh.ray.org_z = r[2],
+        rh.ray.tnear = r[3];
         rh.ray.dir_x = r[4], rh.ray.dir_y = r[5], rh.ray.dir_z = r[6], rh.ray.tfar = r[7];
         rh.ray.mask = ~0u;
         rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
@@ -109,7 +112,8 @@ TEST(Traversal, MatchesEmbreeOnRandomRays) {
             float tol = 1e-4f * std::max(1.0f, rh.ray.tfar);
             if (std::fabs(t[i] - rh.ray.tfar) > tol) ++t_mismatch;
             // Same primitive, unless two primitives are hit at the same distance.
-            else if (bvh.order[id[i]] != rh.hit.geomID) ++prim_mismatch;
+            else if (bvh.order[id[i]] != rh.hit.geomID)
+                ++prim_mismatch;
         }
         RTCRay sr = rh.ray;
         sr.tfar = r[7];
@@ -118,9 +122,10 @@ TEST(Traversal, MatchesEmbreeOnRandomRays) {
         bool embree_occ = sr.tfar < 0;
         occ_mismatch += embree_occ != (occ[i] != 0);
     }
-    std::printf("rays %d, Embree hits %d, distance/hit mismatches %d, same-distance other "
-                "primitive %d, occlusion mismatches %d\n",
-                n, hits, t_mismatch, prim_mismatch, occ_mismatch);
+    std::printf(
+        "rays %d, Embree hits %d, distance/hit mismatches %d, same-distance other "
+        "primitive %d, occlusion mismatches %d\n",
+        n, hits, t_mismatch, prim_mismatch, occ_mismatch);
     EXPECT_GT(hits, n / 4);  // the test must exercise hits as well as misses
     // Non-watertight Moller-Trumbore vs Embree's watertight test may differ only for
     // rays through shared edges, which random rays almost never hit.
@@ -152,7 +157,8 @@ TEST(Bvh, EveryPrimitiveInExactlyOneLeafAndBoundsNest) {
             }
         } else {
             for (size_t c : {i + 1, static_cast<size_t>(n.offset)})
-                ASSERT_TRUE(contains(bvh.nodes[c].bmin, bvh.nodes[c].bmax)) << "node " << i;
+                ASSERT_TRUE(contains(bvh.nodes[c].bmin, bvh.nodes[c].bmax))
+                    << "node " << i;
         }
     }
 }

@@ -39,7 +39,8 @@ void* create_node(RTCThreadLocalAllocator alloc, unsigned children, void*) {
 
 void set_children(void* node, void** children, unsigned count, void*) {
     auto* n = static_cast<BuildInner*>(node);
-    for (unsigned i = 0; i < count; ++i) n->child[i] = static_cast<BuildNode*>(children[i]);
+    for (unsigned i = 0; i < count; ++i)
+        n->child[i] = static_cast<BuildNode*>(children[i]);
 }
 
 void set_bounds(void* node, const RTCBounds** bounds, unsigned count, void*) {
@@ -179,8 +180,8 @@ FlatBvh build_bvh(const std::vector<abi::Prim>& prims, const BvhSettings& settin
     try {
         auto* root_node = static_cast<BuildNode*>(rtcBuildBVH(&args));
         if (!root_node || !error.empty())
-            throw std::runtime_error(error.empty() ? "Embree: rtcBuildBVH returned no tree"
-                                                   : error);
+            throw std::runtime_error(
+                error.empty() ? "Embree: rtcBuildBVH returned no tree" : error);
         out.nodes.reserve(2 * prims.size());
         out.order.reserve(prims.size());
         Flattener{out}.flatten(root_node, root, 0);

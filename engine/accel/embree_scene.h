@@ -12,14 +12,14 @@
 namespace apm {
 
 class EmbreeScene {
-public:
+  public:
     explicit EmbreeScene(const std::vector<abi::Prim>& prims);
     ~EmbreeScene();
     EmbreeScene(const EmbreeScene&) = delete;
     EmbreeScene& operator=(const EmbreeScene&) = delete;
     RTCScene scene() const { return scene_; }
 
-private:
+  private:
     RTCDevice device_;
     RTCScene scene_;
 };

@@ -10,12 +10,12 @@
 namespace apm {
 
 class ClError : public std::runtime_error {
-public:
+  public:
     using std::runtime_error::runtime_error;
 };
 
 class ClContext {
-public:
+  public:
     // Picks the first CPU device (PoCL), else the first device of any kind; throws
     // ClError when there is none (with a hint at the package that provides one).
     ClContext();
@@ -23,7 +23,8 @@ public:
     // Builds kernels_cl/FILE from the embedded sources with the base options of
     // kernels_cl/kernels.json plus `extra_options` (-D knobs). A failed build throws
     // ClError carrying the full build log.
-    cl::Program build(const std::string& file, const std::string& extra_options = "") const;
+    cl::Program build(const std::string& file,
+                      const std::string& extra_options = "") const;
 
     const cl::Context& context() const { return context_; }
     const cl::Device& device() const { return device_; }
@@ -31,7 +32,7 @@ public:
     // "Platform / device", for the stats and `apm-engine info`.
     std::string description() const;
 
-private:
+  private:
     cl::Context context_;
     cl::Device device_;
     cl::CommandQueue queue_;
@@ -52,7 +53,8 @@ cl::Buffer upload(const ClContext& cl, const std::vector<T>& data) {
 template <typename T>
 void read_back(ClContext& cl, const cl::Buffer& buf, std::vector<T>& out, size_t count) {
     out.resize(count);
-    if (count) cl.queue().enqueueReadBuffer(buf, CL_TRUE, 0, count * sizeof(T), out.data());
+    if (count)
+        cl.queue().enqueueReadBuffer(buf, CL_TRUE, 0, count * sizeof(T), out.data());
 }
 
 }  // namespace apm

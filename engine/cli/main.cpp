@@ -35,7 +35,7 @@ apm::Scene load(const CommonArgs& a) {
 
 // A one-line bar on a terminal, redrawn in place.
 class ProgressBar {
-public:
+  public:
     explicit ProgressBar(bool enabled) : enabled_(enabled) {}
     ~ProgressBar() {
         if (enabled_ && drawn_) std::fputs("\r\033[K", stderr);
@@ -51,7 +51,7 @@ public:
         drawn_ = true;
     }
 
-private:
+  private:
     bool enabled_, drawn_ = false;
 };
 
@@ -85,7 +85,8 @@ int cmd_render(const CommonArgs& a, std::string out, bool quiet, int threads) {
     if (!quiet) {
         const auto& s = r.stats;
         std::cerr << fmt::format(
-            "{} ({}): {} x {} px, photons stored caustic {} / global {}, {:.2f} s -> {}\n",
+            "{} ({}): {} x {} px, photons stored caustic {} / global {}, {:.2f} s -> "
+            "{}\n",
             s["mode"].get<std::string>(), s["device"].get<std::string>(), scene.width,
             scene.height, s["photons"]["caustic"]["stored"].get<long long>(),
             s["photons"]["global"]["stored"].get<long long>(),
@@ -108,7 +109,8 @@ int cmd_info(const CommonArgs& a) {
                              scene.point_lights.size());
     std::cout << fmt::format("bvh        {} nodes, depth {}, {} primitives\n",
                              cs.bvh.nodes.size(), cs.bvh.depth, cs.prims.size());
-    std::cout << fmt::format("caustic    {} specular targets\n", cs.caustic_targets.size());
+    std::cout << fmt::format("caustic    {} specular targets\n",
+                             cs.caustic_targets.size());
     std::cout << "settings   " << scene.settings.dump(2) << "\n";
     apm::ClContext cl;
     std::cout << fmt::format("opencl     {}\n", cl.description());
@@ -138,11 +140,12 @@ int main(int argc, char** argv) {
             ->check(CLI::NonNegativeNumber);
     };
     CLI::App* render = app.add_subcommand(
-        "render", "Render SCENE; -o OUT.exr also writes OUT.png, OUT.stats.json, OUT.photons");
+        "render",
+        "Render SCENE; -o OUT.exr also writes OUT.png, OUT.stats.json, OUT.photons");
     add_common(render);
     render->add_option("-o,--output", out, "Output EXR path (default out/render.exr)");
-    render->add_option("--threads", threads,
-                       "Host and OpenCL threads (default: all cores)")
+    render
+        ->add_option("--threads", threads, "Host and OpenCL threads (default: all cores)")
         ->check(CLI::PositiveNumber);
     render->add_flag("--quiet", quiet, "No progress bar or summary");
     CLI::App* info =

@@ -13,7 +13,7 @@
 namespace apm {
 
 class OutputError : public std::runtime_error {
-public:
+  public:
     using std::runtime_error::runtime_error;
 };
 
@@ -30,7 +30,7 @@ void check_writable(const std::string& path);
 // A file written under a temporary name and renamed onto its path by commit();
 // destroyed uncommitted, it removes the temporary.
 class AtomicFile {
-public:
+  public:
     explicit AtomicFile(std::string path);
     ~AtomicFile();
     AtomicFile(const AtomicFile&) = delete;
@@ -38,7 +38,7 @@ public:
     const std::string& temp_path() const { return temp_; }
     void commit();
 
-private:
+  private:
     std::string path_, temp_;
     bool committed_ = false;
 };

@@ -55,11 +55,9 @@ PhotonTracer::PhotonTracer(ClContext& cl, const DeviceScene& scene,
       ray_epsilon_(ray_epsilon),
       kernel_(cl.build("photon_trace.cl", build_options), "Photon_Trace") {}
 
-std::vector<abi::PhotonCell> PhotonTracer::launch(abi::EmitBatch b,
-                                                  const std::vector<abi::PhotonCell>& cells,
-                                                  const cl::Buffer& targets,
-                                                  std::vector<abi::Photon>& out,
-                                                  MapStats& stats) {
+std::vector<abi::PhotonCell> PhotonTracer::launch(
+    abi::EmitBatch b, const std::vector<abi::PhotonCell>& cells,
+    const cl::Buffer& targets, std::vector<abi::Photon>& out, MapStats& stats) {
     const size_t n = cells.size();
     b.num_cells = static_cast<int>(n);
     stats.emitted += static_cast<long long>(n);
@@ -68,7 +66,8 @@ std::vector<abi::PhotonCell> PhotonTracer::launch(abi::EmitBatch b,
     size_t capacity = b.map == APM_MAP_GLOBAL ? 3 * n + 1024 : n + 1024;
     size_t queue_capacity = b.refine ? n / 4 + 1024 : 1;
     for (int attempt = 0; attempt < 2; ++attempt) {
-        cl::Buffer photons(cl_.context(), CL_MEM_WRITE_ONLY, capacity * sizeof(abi::Photon));
+        cl::Buffer photons(cl_.context(), CL_MEM_WRITE_ONLY,
+                           capacity * sizeof(abi::Photon));
         cl::Buffer keys(cl_.context(), CL_MEM_WRITE_ONLY, capacity * sizeof(uint64_t));
         cl::Buffer queue(cl_.context(), CL_MEM_WRITE_ONLY,
                          queue_capacity * sizeof(abi::PhotonCell));
@@ -190,7 +189,8 @@ PhotonTraceResult PhotonTracer::trace(const EmissionSettings& settings, uint32_t
         run_batch(b, gx, gy, settings, no_targets, result.global, result.global_stats,
                   result.refined);
         Vec3 le(l.radiance.x, l.radiance.y, l.radiance.z);
-        result.global_stats.emitted_power = result.global_stats.emitted_power + le * extent;
+        result.global_stats.emitted_power =
+            result.global_stats.emitted_power + le * extent;
     }
 
     // ---- Caustic map: towards the specular objects' bounding spheres ----

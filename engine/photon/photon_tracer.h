@@ -55,21 +55,23 @@ struct EmissionSettings {
 EmissionSettings emission_for(const Scene& scene);
 
 class PhotonTracer {
-public:
+  public:
     PhotonTracer(ClContext& cl, const DeviceScene& scene, std::vector<abi::Light> lights,
                  std::vector<abi::CausticTarget> targets, float ray_epsilon,
                  const std::string& build_options = "");
     PhotonTraceResult trace(const EmissionSettings& settings, uint32_t seed);
 
-private:
+  private:
     // Traces the coarse grid_x * grid_y cells of one batch and, level by level, the
     // children of the cells the kernel queued for refinement.
-    void run_batch(abi::EmitBatch batch, int grid_x, int grid_y, const EmissionSettings& es,
-                   const cl::Buffer& targets, std::vector<abi::Photon>& out,
-                   MapStats& stats, std::vector<RefinedCell>& refined);
+    void run_batch(abi::EmitBatch batch, int grid_x, int grid_y,
+                   const EmissionSettings& es, const cl::Buffer& targets,
+                   std::vector<abi::Photon>& out, MapStats& stats,
+                   std::vector<RefinedCell>& refined);
     // One kernel launch over `cells`; appends the stored photons (in path order) and
     // returns the queued cells (in path order).
-    std::vector<abi::PhotonCell> launch(abi::EmitBatch b, const std::vector<abi::PhotonCell>& cells,
+    std::vector<abi::PhotonCell> launch(abi::EmitBatch b,
+                                        const std::vector<abi::PhotonCell>& cells,
                                         const cl::Buffer& targets,
                                         std::vector<abi::Photon>& out, MapStats& stats);
     uint32_t next_path_ = 0;

@@ -98,7 +98,8 @@ CompiledScene compile_scene(const Scene& scene) {
         m.light = static_cast<int>(out.lights.size());
         out.materials.push_back(m);
         prims.push_back(planar(APM_PRIM_QUAD, a.corner, a.edge1, a.edge2,
-                               static_cast<int>(out.materials.size()) - 1, next_object++));
+                               static_cast<int>(out.materials.size()) - 1,
+                               next_object++));
         l.prim = static_cast<int>(prims.size()) - 1;  // input index; remapped below
         out.lights.push_back(l);
     }
@@ -133,7 +134,8 @@ CompiledScene compile_scene(const Scene& scene) {
         if (std::string(kind) == "sphere") {
             // The analytic sphere is its own tightest bound.
             for (const auto& s : scene.spheres)
-                if (s.object == static_cast<int>(o)) t.center = f3(s.center), t.radius = s.radius;
+                if (s.object == static_cast<int>(o))
+                    t.center = f3(s.center), t.radius = s.radius;
         } else {
             t.center = f3((lo[o] + hi[o]) * 0.5f);
             t.radius = 0.5f * length(hi[o] - lo[o]);

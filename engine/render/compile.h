@@ -13,9 +13,11 @@ namespace apm {
 struct CompiledScene {
     std::vector<abi::Prim> prims;  // in BVH leaf order
     FlatBvh bvh;
-    std::vector<abi::Material> materials;  // scene materials, then one emitter per area light
-    std::vector<abi::Light> lights;        // area lights, then point lights
-    std::vector<abi::CausticTarget> caustic_targets;  // bounding spheres of specular objects
+    std::vector<abi::Material>
+        materials;                   // scene materials, then one emitter per area light
+    std::vector<abi::Light> lights;  // area lights, then point lights
+    std::vector<abi::CausticTarget>
+        caustic_targets;  // bounding spheres of specular objects
     abi::Camera camera{};
     float ray_epsilon = 1e-4f;  // scaled to the scene's size
     float scene_radius = 1;
@@ -24,7 +26,8 @@ struct CompiledScene {
 
 CompiledScene compile_scene(const Scene& scene);
 
-// Total emitted power of a light (W, RGB): pi * A * L for area lights, 4 pi * I for points.
+// Total emitted power of a light (W, RGB): pi * A * L for area lights, 4 pi * I for
+// points.
 Vec3 light_power(const abi::Light& light);
 
 }  // namespace apm

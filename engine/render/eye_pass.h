@@ -23,7 +23,7 @@ struct TileResult {
 };
 
 class EyePass {
-public:
+  public:
     static constexpr int kMaxHits = 8;
 
     // build_options: the -D knobs (the dual order) for the kernels.
@@ -35,7 +35,7 @@ public:
     // side[i] = n (n x n sub-samples) or 1 (the centre only) for pixel first_pixel + i.
     void run(int first_pixel, const std::vector<int>& side, TileResult& out);
 
-private:
+  private:
     ClContext& cl_;
     const DeviceScene& scene_;
     abi::EyeParams params_{};

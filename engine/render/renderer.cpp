@@ -74,7 +74,8 @@ RenderResult render(const Scene& scene, ClContext& cl, const RenderOptions& opti
     time["bvh"] = cs.bvh_seconds;
     DeviceScene dev(cl, cs.bvh.nodes, cs.prims, cs.materials, cs.lights, cs.camera);
 
-    // ---- Kernel programs (PoCL compiles to bitcode here, machine code at first launch) ----
+    // ---- Kernel programs (PoCL compiles to bitcode here, machine code at first launch)
+    // ----
     auto t = Clock::now();
     const std::string knobs = fmt::format("-DPARAM_DUAL_ORDER={}", scene.adaptive.order);
     PhotonTracer tracer(cl, dev, cs.lights, cs.caustic_targets, cs.ray_epsilon, knobs);
@@ -106,8 +107,8 @@ RenderResult render(const Scene& scene, ClContext& cl, const RenderOptions& opti
     Frame& fr = result.frame;
     fr.resize(W, H);
     const int tile = std::max(256, 65536 / (scene.sampling.aa * scene.sampling.aa));
-    const bool adaptive_aa = scene.mode == Mode::Adaptive && scene.adaptive.aa &&
-                             scene.sampling.aa > 1;
+    const bool adaptive_aa =
+        scene.mode == Mode::Adaptive && scene.adaptive.aa && scene.sampling.aa > 1;
     long long eye_rays = 0, shadow_rays = 0, aa_supersampled = 0, light_oversampled = 0;
     // Per pixel: shading points, and how many were light-oversampled for each reason.
     std::vector<int> points(total, 0), oversampled(total, 0), by_shade(total, 0),
@@ -137,13 +138,15 @@ RenderResult render(const Scene& scene, ClContext& cl, const RenderOptions& opti
                 Vec3 direct, caustic, ind;
                 for (int s = tr.sample_offset[i]; s < tr.sample_offset[i + 1]; ++s) {
                     size_t sample = static_cast<size_t>(s);
-                    direct = direct + Vec3(tr.emission[3 * sample], tr.emission[3 * sample + 1],
+                    direct = direct + Vec3(tr.emission[3 * sample],
+                                           tr.emission[3 * sample + 1],
                                            tr.emission[3 * sample + 2]);
                     for (int h = 0; h < tr.hit_counts[sample]; ++h) {
                         size_t slot = sample * mh + h;
                         const abi::HitRecord& r = tr.hits[slot];
-                        direct = direct + Vec3(tr.direct[3 * slot], tr.direct[3 * slot + 1],
-                                               tr.direct[3 * slot + 2]);
+                        direct =
+                            direct + Vec3(tr.direct[3 * slot], tr.direct[3 * slot + 1],
+                                          tr.direct[3 * slot + 2]);
                         Vec3 x(r.position.x, r.position.y, r.position.z);
                         Vec3 n(r.normal.x, r.normal.y, r.normal.z);
                         const abi::Float3& a = cs.materials[r.material].color0;
@@ -206,7 +209,8 @@ RenderResult render(const Scene& scene, ClContext& cl, const RenderOptions& opti
     st["image"] = {{"width", W}, {"height", H}};
     st["photons"] = {{"caustic", map_json(photons.caustic_stats)},
                      {"global", map_json(photons.global_stats)}};
-    st["photons"]["global"]["emitted_power"] = vec_json(photons.global_stats.emitted_power);
+    st["photons"]["global"]["emitted_power"] =
+        vec_json(photons.global_stats.emitted_power);
     Vec3 light_total;
     for (const auto& l : cs.lights) light_total = light_total + light_power(l);
     st["photons"]["light_power"] = vec_json(light_total);

@@ -1,5 +1,6 @@
 // The validated, host-side description of a scene file (docs/SCENE_FORMAT.md).
-// engine/render/compile.cpp turns it into the flat kernel arrays of kernels_cl/include/apm/abi.h.
+// engine/render/compile.cpp turns it into the flat kernel arrays of
+// kernels_cl/include/apm/abi.h.
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -14,7 +15,7 @@ namespace apm {
 // Any problem with the user's input. what() is the whole message after "error: ",
 // e.g. "scenes/x.yaml:12:5: unknown key 'radus' in sphere".
 class SceneError : public std::runtime_error {
-public:
+  public:
     using std::runtime_error::runtime_error;
 };
 
@@ -49,7 +50,8 @@ struct Sphere {
     int object = 0;
 };
 
-struct Quad {  // parallelogram corner + u*edge1 + v*edge2; normal along cross(edge1, edge2)
+struct Quad {  // parallelogram corner + u*edge1 + v*edge2; normal along cross(edge1,
+               // edge2)
     Vec3 corner, edge1, edge2;
     int object = 0;
 };
@@ -59,7 +61,8 @@ struct Triangle {
     int object = 0;
 };
 
-struct AreaLight {  // rectangle corner + u*edge1 + v*edge2, emitting along cross(edge1, edge2)
+struct AreaLight {  // rectangle corner + u*edge1 + v*edge2, emitting along cross(edge1,
+                    // edge2)
     Vec3 corner, edge1, edge2;
     Vec3 radiance{1.0f};
 };
@@ -85,8 +88,8 @@ struct PhotonSettings {
     int k = 100;              // nearest photons per radiance estimate
     float max_radius = 0.1f;  // search radius cap (scene units)
     PhotonFilter filter = PhotonFilter::Cone;
-    float cone_k = 1.1f;      // cone filter constant (Jensen), >= 1
-    int max_bounces = 16;     // photon path length cap (after Russian roulette)
+    float cone_k = 1.1f;   // cone filter constant (Jensen), >= 1
+    int max_bounces = 16;  // photon path length cap (after Russian roulette)
 };
 
 struct SamplingSettings {
@@ -107,7 +110,7 @@ struct AdaptiveSettings {
     int global = 100000;  // coarse global photon budget
     int split = 2;        // a disagreeing photon cell splits into split x split
     int max_depth = 3;    // photon cell subdivision levels at most
-    bool aa_midpoints = false;        // AA: predict at the 4 edge midpoints too
+    bool aa_midpoints = false;         // AA: predict at the 4 edge midpoints too
     float highlight_threshold = 0.1f;  // Phong lobe value, relative to its peak
 };
 

@@ -19,7 +19,7 @@ from apm import abi, kernels
 from test_dual_common import (ORDERS, PAIRS, empty, fd_gradient, fd_hessian, launch,
                               probe, read, scaled_error, to_device)
 
-N_OPS = 28
+N_OPS = 29
 
 
 def check(name, order, got, ref_value, ref_grad, ref_hess, mask=None, med=2e-6, worst=2e-4,
@@ -59,7 +59,7 @@ def _dot(a, b):
 
 
 def ops_reference(s, eta, flip):
-    """The expressions of Probe_Ops in float64; (N, 28, 3). flip: the centre's n-flip."""
+    """The expressions of Probe_Ops in float64; (N, N_OPS, 3). flip: the centre's n-flip."""
     x, y, z = s[:, 0], s[:, 1], s[:, 2]
     a = x + 0.3 * y * z
     b = y - 0.5 * x * z + 2
@@ -88,6 +88,7 @@ def ops_reference(s, eta, flip):
     rs = (eta * cos_i - cos_t) / (eta * cos_i + cos_t)
     rp = (cos_i - eta * cos_t) / (cos_i + eta * cos_t)
     out[:, 23, 0] = np.where(tir, 1, 0.5 * (rs * rs + rp * rp))
+    out[:, 28, 0] = out[:, 23, 0]
     out[:, 24, 0] = sin2
     out[:, 26] = np.cross(va, np.array([0.3, -0.2, 0.9]))
     return out
@@ -117,11 +118,12 @@ def test_operations_against_finite_differences(ctx, queue, order):
     # Finite differences straddling a kink or a branch are not derivatives: leave out
     # inputs within 1e-3 of one (fabs at 0, min/max at a tie, the critical angle).
     masks = {6: np.abs(a) > 1e-3, 7: np.abs(a - b) > 1e-3, 8: np.abs(a - b) > 1e-3,
-             22: np.abs(sin2 - 1) > 1e-2, 23: np.abs(sin2 - 1) > 1e-2}
+             22: np.abs(sin2 - 1) > 1e-2, 23: np.abs(sin2 - 1) > 1e-2,
+             28: np.abs(sin2 - 1) > 1e-2}
     names = ["add", "sub", "mul", "div", "sqrt", "rsqrt", "fabs", "min", "max", "exp", "log",
              "powf", "pow", "sin", "cos", "recip", "sqr", "dot", "cross", "length",
              "normalize", "reflect", "refract", "fresnel", "sin2_t", "scale/addf/divf",
-             "crossf", "dotf"]
+             "crossf", "dotf", "fresnel_dielectric"]
     vector_ops = {18, 20, 21, 22, 26}
     print(f"\norder {order}: scaled errors against float64 finite differences")
     for k in range(N_OPS):

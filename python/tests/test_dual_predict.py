@@ -586,9 +586,8 @@ def test_area_light_predictions_against_traced_light_points(ctx, queue, order):
     w = np.concatenate([np.tile([0, 1.0, 0], (2 * n, 1)), wo])
     mat = np.concatenate([np.zeros(2 * n), np.full(n, MAT_PHONG)])
     inp = np.column_stack([x, nn, w, mat]).astype(np.float32)
-    peak = 0.5 * 12 / (2 * np.pi)  # Lum(ks) (e + 2) / (2 pi)
-    threshold = 0.01 * peak
-    c_thr = 0.01 ** (1 / 10)
+    threshold = 0.01  # of the lobe's peak
+    c_thr = threshold ** (1 / 10)
     out, buf = empty(ctx, (3 * n, 6), np.int32)
     launch(probe(ctx, order).Probe_Light, queue, 3 * n, to_device(ctx, s.nodes),
         to_device(ctx, s.leaf_prims),

@@ -97,9 +97,7 @@ struct OpenClTracer {
     cl::Kernel closest, occluded;
     cl::Buffer nodes, prims;
     OpenClTracer(apm::ClContext& c, const apm::CompiledScene& cs)
-        : cl(c),
-          nodes(apm::upload(c, cs.bvh.nodes)),
-          prims(apm::upload(c, cs.prims)) {
+        : cl(c), nodes(apm::upload(c, cs.bvh.nodes)), prims(apm::upload(c, cs.prims)) {
         cl::Program p = c.build("trace_rays.cl");
         closest = cl::Kernel(p, "Trace_Closest");
         occluded = cl::Kernel(p, "Trace_Occluded");
@@ -151,9 +149,11 @@ std::vector<RaySet> make_rays(const apm::CompiledScene& cs, const apm::EmbreeSce
             rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
             rtcIntersect1(es.scene(), &ctx, &rh);
             if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
-            apm::Vec3 n = apm::normalize(apm::Vec3(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z));
+            apm::Vec3 n =
+                apm::normalize(apm::Vec3(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z));
             if (apm::dot(n, d) > 0) n = n * -1.0f;
-            apm::Vec3 p = apm::Vec3(r[0], r[1], r[2]) + d * rh.ray.tfar + n * cs.ray_epsilon;
+            apm::Vec3 p =
+                apm::Vec3(r[0], r[1], r[2]) + d * rh.ray.tfar + n * cs.ray_epsilon;
             // Cosine direction about n.
             float a = 2 * std::numbers::pi_v<float> * u(rng), rad = std::sqrt(u(rng));
             apm::Vec3 t = std::fabs(n.x) > 0.5f ? apm::Vec3(0, 1, 0) : apm::Vec3(1, 0, 0);
@@ -218,11 +218,13 @@ int main(int argc, char** argv) {
         apm::ClContext cl;
         OpenClTracer ocl(cl, cs);
         std::vector<RaySet> rays = make_rays(cs, es, width, height);
-        fmt::print("# {} ({} primitives), {}\n", scene_path, cs.prims.size(), cl.description());
-        fmt::print("# median of {} interleaved runs, Mrays/s; Embree with {} threads\n\n", reps,
-                   threads);
-        fmt::print("| rays | count | OpenCL | Embree 1 | Embree 16 | OpenCL / Embree 1 | "
-                   "OpenCL / Embree 16 |\n|---|---|---|---|---|---|---|\n");
+        fmt::print("# {} ({} primitives), {}\n", scene_path, cs.prims.size(),
+                   cl.description());
+        fmt::print("# median of {} interleaved runs, Mrays/s; Embree with {} threads\n\n",
+                   reps, threads);
+        fmt::print(
+            "| rays | count | OpenCL | Embree 1 | Embree 16 | OpenCL / Embree 1 | "
+            "OpenCL / Embree 16 |\n|---|---|---|---|---|---|---|\n");
         for (const auto& rs : rays) {
             ocl.run(rs);  // warm-up: PoCL generates machine code at the first launch
             std::vector<double> a, b, c;
@@ -233,8 +235,8 @@ int main(int argc, char** argv) {
             }
             double n = static_cast<double>(rs.size()) * 1e-6;
             double ra = n / median(a), rb = n / median(b), rc = n / median(c);
-            fmt::print("| {} | {} | {:.1f} | {:.1f} | {:.1f} | {:.2f} | {:.2f} |\n", rs.name,
-                       rs.size(), ra, rb, rc, ra / rb, ra / rc);
+            fmt::print("| {} | {} | {:.1f} | {:.1f} | {:.1f} | {:.2f} | {:.2f} |\n",
+                       rs.name, rs.size(), ra, rb, rc, ra / rb, ra / rc);
         }
         if (full_render) {
             std::vector<apm::Override> ov;
@@ -249,8 +251,9 @@ int main(int argc, char** argv) {
             long long in_maps = st["photons"]["caustic"]["stored"].get<long long>() +
                                 st["photons"]["indirect_used"].get<long long>();
             fmt::print("- peak RSS: {:.1f} MiB\n", peak_rss_kb() / 1024.0);
-            fmt::print("- photon maps: {} photons, {:.1f} bytes each including the kd-trees\n",
-                       in_maps, st["photons"]["map_bytes"].get<double>() / in_maps);
+            fmt::print(
+                "- photon maps: {} photons, {:.1f} bytes each including the kd-trees\n",
+                in_maps, st["photons"]["map_bytes"].get<double>() / in_maps);
             fmt::print("- rays: eye {}, shadow {}, photon {}\n", st["rays"]["eye"].dump(),
                        st["rays"]["shadow"].dump(), st["rays"]["photon"].dump());
         }

@@ -27,13 +27,13 @@ typedef struct Float3 {
 #define APM_MAT_EMITTER 4
 
 typedef struct Material {
-    Float3 color0;  // diffuse albedo | mirror reflectance | dielectric tint | phong kd |
-                    // emitter radiance
-    int type;       // APM_MAT_*
-    Float3 color1;  // phong ks (unused otherwise)
-    float ior;      // dielectric index of refraction
-    float exponent; // phong exponent
-    int light;      // emitter: index into the light array, else -1
+    Float3 color0;   // diffuse albedo | mirror reflectance | dielectric tint | phong kd |
+                     // emitter radiance
+    int type;        // APM_MAT_*
+    Float3 color1;   // phong ks (unused otherwise)
+    float ior;       // dielectric index of refraction
+    float exponent;  // phong exponent
+    int light;       // emitter: index into the light array, else -1
     int pad0, pad1;
 } Material;
 
@@ -47,9 +47,9 @@ typedef struct Prim {
     int type;   // APM_PRIM_*
     Float3 e1;  // sphere: (radius, radius^2, 0) | triangle/quad edge 1
     int material;
-    Float3 e2;  // triangle/quad edge 2
-    int object; // scene object (shape entry) this primitive belongs to
-    Float3 n;   // triangle/quad unit geometric normal, cross(e1, e2) direction
+    Float3 e2;   // triangle/quad edge 2
+    int object;  // scene object (shape entry) this primitive belongs to
+    Float3 n;    // triangle/quad unit geometric normal, cross(e1, e2) direction
     int pad;
 } Prim;
 
@@ -58,7 +58,7 @@ typedef struct BvhNode {
     float bmin[3];
     int offset;  // leaf: first index into the primitive index array; inner: right child
     float bmax[3];
-    int count;   // leaf: number of primitives (> 0); inner: -(split axis + 1)
+    int count;  // leaf: number of primitives (> 0); inner: -(split axis + 1)
 } BvhNode;
 
 // ---- Lights ----
@@ -84,9 +84,9 @@ typedef struct Camera {
     int width;
     Float3 forward;  // unit view direction
     int height;
-    Float3 right;    // scaled by tan(fov/2) * aspect
+    Float3 right;  // scaled by tan(fov/2) * aspect
     int pad0;
-    Float3 up;       // scaled by tan(fov/2)
+    Float3 up;  // scaled by tan(fov/2)
     int pad1;
 } Camera;
 
@@ -95,10 +95,10 @@ typedef struct Camera {
 #define APM_MAP_CAUSTIC 1
 
 // Photon.info bit layout.
-#define APM_PHOTON_BOUNCE_MASK 0xffu         // diffuse-or-specular bounces before this hit
-#define APM_PHOTON_DIFFUSE_BEFORE 0x100u     // >= 1 diffuse bounce before: indirect light
-#define APM_PHOTON_SPECULAR_BEFORE 0x200u    // >= 1 specular bounce before
-#define APM_PHOTON_DEPTH_SHIFT 16u           // adaptive refinement depth (bits 16..23)
+#define APM_PHOTON_BOUNCE_MASK 0xffu       // diffuse-or-specular bounces before this hit
+#define APM_PHOTON_DIFFUSE_BEFORE 0x100u   // >= 1 diffuse bounce before: indirect light
+#define APM_PHOTON_SPECULAR_BEFORE 0x200u  // >= 1 specular bounce before
+#define APM_PHOTON_DEPTH_SHIFT 16u         // adaptive refinement depth (bits 16..23)
 
 typedef struct Photon {
     Float3 position;
@@ -107,7 +107,7 @@ typedef struct Photon {
     uint info;        // APM_PHOTON_* bits
 } Photon;
 
-#define APM_PHOTON_EDGE 0x400u              // its emission cell straddled an edge
+#define APM_PHOTON_EDGE 0x400u  // its emission cell straddled an edge
 
 // One emission batch: the photons of one map from one light (towards one caustic
 // target for the caustic map), as a list of cells of the light's direction domain
@@ -115,19 +115,19 @@ typedef struct Photon {
 // disagree). Each cell is one photon path.
 typedef struct EmitBatch {
     int light;
-    int map;            // APM_MAP_*
-    int target;         // caustic: index into the caustic target array; global: -1
-    int num_cells;      // cells in this launch
-    int coarse_cells;   // cells of the coarse grid (the caustic balance weight)
-    int refine;         // 1: predict at the cell's corners, queue disagreeing cells
+    int map;           // APM_MAP_*
+    int target;        // caustic: index into the caustic target array; global: -1
+    int num_cells;     // cells in this launch
+    int coarse_cells;  // cells of the coarse grid (the caustic balance weight)
+    int refine;        // 1: predict at the cell's corners, queue disagreeing cells
     uint seed;
     int max_bounces;
-    int num_targets;    // caustic targets (for the balance weight)
-    int capacity;       // photon buffer capacity
+    int num_targets;  // caustic targets (for the balance weight)
+    int capacity;     // photon buffer capacity
     float ray_epsilon;
-    float power_scale;  // global: pi A (area) or 4 pi (point), times the cell's measure
-    int queue_capacity; // refinement queue capacity
-    int max_depth;      // cells at this depth are never refined
+    float power_scale;   // global: pi A (area) or 4 pi (point), times the cell's measure
+    int queue_capacity;  // refinement queue capacity
+    int max_depth;       // cells at this depth are never refined
     int pad0, pad1;
 } EmitBatch;
 
@@ -152,10 +152,10 @@ typedef struct CausticTarget {
 
 // ---- Eye pass ----
 typedef struct EyeParams {
-    int first_pixel;   // tile start (row-major pixel index)
-    int num_pixels;    // pixels in this tile
-    int aa_n;          // n: n x n stratified sub-samples for a supersampled pixel
-    int max_hits;      // hit-record slots per sub-sample
+    int first_pixel;  // tile start (row-major pixel index)
+    int num_pixels;   // pixels in this tile
+    int aa_n;         // n: n x n stratified sub-samples for a supersampled pixel
+    int max_hits;     // hit-record slots per sub-sample
     int max_specular_depth;
     float min_throughput;  // specular branches below this weight are dropped
     float ray_epsilon;
@@ -163,7 +163,7 @@ typedef struct EyeParams {
     int num_lights;
     int light_samples_x;  // m = light_samples_x * light_samples_y stratified samples
     int light_samples_y;
-    int num_samples;  // sub-samples in this tile (sum over its pixels)
+    int num_samples;     // sub-samples in this tile (sum over its pixels)
     int adaptive_light;  // 1: m samples only where a light test's prediction disagrees
     int aa_midpoints;    // 1: AA predicts at the pixel's edge midpoints too
     float highlight_threshold;  // Phong lobe value, relative to its peak
@@ -171,10 +171,10 @@ typedef struct EyeParams {
 } EyeParams;
 
 // Shade_Direct's decision per shading point (bits of an int per hit-record slot).
-#define APM_DECIDE_SHADE 1       // the shade (attached shadow) prediction disagreed
-#define APM_DECIDE_SHADOW 2      // the cast-shadow prediction disagreed
-#define APM_DECIDE_HIGHLIGHT 4   // the highlight prediction disagreed
-#define APM_DECIDE_OVERSAMPLED 8 // an area light was sampled m > 1 times
+#define APM_DECIDE_SHADE 1        // the shade (attached shadow) prediction disagreed
+#define APM_DECIDE_SHADOW 2       // the cast-shadow prediction disagreed
+#define APM_DECIDE_HIGHLIGHT 4    // the highlight prediction disagreed
+#define APM_DECIDE_OVERSAMPLED 8  // an area light was sampled m > 1 times
 
 // A diffuse or glossy shading point reached by an eye path.
 typedef struct HitRecord {

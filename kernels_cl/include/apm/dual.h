@@ -2,15 +2,15 @@
 // PARAM_DUAL_ORDER=2, its symmetric Hessian, with respect to up to 3 seed variables.
 //
 // One code path for both orders: a Dual is one OpenCL vector whose layout depends on the
-// knob, and every rule is written once. The linear part of a rule (value, gradient and the
-// f' * H term of the Hessian) is one vector expression over all lanes; the second-order
-// outer-product terms are added under #if APM_DUAL_HESSIAN. Inside a work-item these are
-// SIMD instructions, which PoCL cannot get by vectorising across work-items in traversal
-// loops (PERFORMANCE_NOTES.md).
+// knob, and every rule is written once. The linear part of a rule (value, gradient and
+// the f' * H term of the Hessian) is one vector expression over all lanes; the
+// second-order outer-product terms are added under #if APM_DUAL_HESSIAN. Inside a
+// work-item these are SIMD instructions, which PoCL cannot get by vectorising across
+// work-items in traversal loops (PERFORMANCE_NOTES.md).
 //
 // Lanes: s0 value, s1..s3 d/ds0..d/ds2, and (order 2) s4..s9 the Hessian entries
-// xx, yy, zz, xy, xz, yz. Order 2 uses a float16 of which s10..s15 are padding: never read,
-// and possibly not zero (inf * 0 in a padding lane is harmless).
+// xx, yy, zz, xy, xz, yz. Order 2 uses a float16 of which s10..s15 are padding: never
+// read, and possibly not zero (inf * 0 in a padding lane is harmless).
 //
 // Conventions where a function is not differentiable:
 // - Dual_Min / Dual_Max: at a tie the FIRST argument is returned with its derivatives.
@@ -94,14 +94,14 @@ APM_INLINE void Dual_Store(Dual a, __global float* out) {
 // Hessian lanes of g_a g_b^T + g_b g_a^T, zero elsewhere: the second-order term of the
 // product rule (and, with a == b, twice that of the chain rule).
 APM_INLINE Dual Dual_Outer(Dual a, Dual b) {
-    Dual ai = (Dual)(0.0f, 0.0f, 0.0f, 0.0f, a.s1, a.s2, a.s3, a.s1, a.s1, a.s2, 0.0f, 0.0f,
-                     0.0f, 0.0f, 0.0f, 0.0f);
-    Dual aj = (Dual)(0.0f, 0.0f, 0.0f, 0.0f, a.s1, a.s2, a.s3, a.s2, a.s3, a.s3, 0.0f, 0.0f,
-                     0.0f, 0.0f, 0.0f, 0.0f);
-    Dual bi = (Dual)(0.0f, 0.0f, 0.0f, 0.0f, b.s1, b.s2, b.s3, b.s1, b.s1, b.s2, 0.0f, 0.0f,
-                     0.0f, 0.0f, 0.0f, 0.0f);
-    Dual bj = (Dual)(0.0f, 0.0f, 0.0f, 0.0f, b.s1, b.s2, b.s3, b.s2, b.s3, b.s3, 0.0f, 0.0f,
-                     0.0f, 0.0f, 0.0f, 0.0f);
+    Dual ai = (Dual)(0.0f, 0.0f, 0.0f, 0.0f, a.s1, a.s2, a.s3, a.s1, a.s1, a.s2, 0.0f,
+                     0.0f, 0.0f, 0.0f, 0.0f, 0.0f);
+    Dual aj = (Dual)(0.0f, 0.0f, 0.0f, 0.0f, a.s1, a.s2, a.s3, a.s2, a.s3, a.s3, 0.0f,
+                     0.0f, 0.0f, 0.0f, 0.0f, 0.0f);
+    Dual bi = (Dual)(0.0f, 0.0f, 0.0f, 0.0f, b.s1, b.s2, b.s3, b.s1, b.s1, b.s2, 0.0f,
+                     0.0f, 0.0f, 0.0f, 0.0f, 0.0f);
+    Dual bj = (Dual)(0.0f, 0.0f, 0.0f, 0.0f, b.s1, b.s2, b.s3, b.s2, b.s3, b.s3, 0.0f,
+                     0.0f, 0.0f, 0.0f, 0.0f, 0.0f);
     return ai * bj + aj * bi;
 }
 #endif
@@ -180,7 +180,8 @@ APM_INLINE Dual Dual_Log(Dual a) {
 APM_INLINE Dual Dual_PowF(Dual a, float p) {
     // Three pows rather than v^(p-2) * v^2, which is 0 * inf at v = 0 for p < 2.
     float v = a.s0;
-    return Dual_Chain(a, pow(v, p), p * pow(v, p - 1.0f), p * (p - 1.0f) * pow(v, p - 2.0f));
+    return Dual_Chain(a, pow(v, p), p * pow(v, p - 1.0f),
+                      p * (p - 1.0f) * pow(v, p - 2.0f));
 }
 
 // a^b with both dual: exp(b log a), v > 0.
@@ -223,7 +224,9 @@ APM_INLINE DVec3 DVec3_Sub(DVec3 a, DVec3 b) {
     return DVec3_Make(a.x - b.x, a.y - b.y, a.z - b.z);
 }
 APM_INLINE DVec3 DVec3_Neg(DVec3 a) { return DVec3_Make(-a.x, -a.y, -a.z); }
-APM_INLINE DVec3 DVec3_Scale(DVec3 a, float s) { return DVec3_Make(a.x * s, a.y * s, a.z * s); }
+APM_INLINE DVec3 DVec3_Scale(DVec3 a, float s) {
+    return DVec3_Make(a.x * s, a.y * s, a.z * s);
+}
 APM_INLINE DVec3 DVec3_AddF(DVec3 a, float3 b) {
     return DVec3_Make(Dual_AddF(a.x, b.x), Dual_AddF(a.y, b.y), Dual_AddF(a.z, b.z));
 }
@@ -240,7 +243,9 @@ APM_INLINE Dual DVec3_Dot(DVec3 a, DVec3 b) {
     return Dual_Mul(a.x, b.x) + Dual_Mul(a.y, b.y) + Dual_Mul(a.z, b.z);
 }
 // Dot with a plain vector: linear, so no product-rule terms.
-APM_INLINE Dual DVec3_DotF(DVec3 a, float3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+APM_INLINE Dual DVec3_DotF(DVec3 a, float3 b) {
+    return a.x * b.x + a.y * b.y + a.z * b.z;
+}
 
 APM_INLINE DVec3 DVec3_Cross(DVec3 a, DVec3 b) {
     return DVec3_Make(Dual_Mul(a.y, b.z) - Dual_Mul(a.z, b.y),
@@ -248,11 +253,14 @@ APM_INLINE DVec3 DVec3_Cross(DVec3 a, DVec3 b) {
                       Dual_Mul(a.x, b.y) - Dual_Mul(a.y, b.x));
 }
 APM_INLINE DVec3 DVec3_CrossF(DVec3 a, float3 b) {
-    return DVec3_Make(a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x);
+    return DVec3_Make(a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z,
+                      a.x * b.y - a.y * b.x);
 }
 
 APM_INLINE Dual DVec3_Length(DVec3 a) { return Dual_Sqrt(DVec3_Dot(a, a)); }
-APM_INLINE DVec3 DVec3_Normalize(DVec3 a) { return DVec3_MulD(a, Dual_Rsqrt(DVec3_Dot(a, a))); }
+APM_INLINE DVec3 DVec3_Normalize(DVec3 a) {
+    return DVec3_MulD(a, Dual_Rsqrt(DVec3_Dot(a, a)));
+}
 
 // Mirror reflection of d about the unit normal n (either orientation).
 APM_INLINE DVec3 DVec3_Reflect(DVec3 d, DVec3 n) {

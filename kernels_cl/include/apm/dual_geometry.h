@@ -1,7 +1,8 @@
-// Rays with derivatives: the seeded rays of the three callers (photon, camera; the light's
-// shadow segment is built in footprint.h), ray-primitive intersection with derivatives in
-// geometry.h's conventions, and the specular continuations (mirror reflection, dielectric
-// reflection and refraction) that carry the derivatives along a specular chain.
+// Rays with derivatives: the seeded rays of the three callers (photon, camera; the
+// light's shadow segment is built in footprint.h), ray-primitive intersection with
+// derivatives in geometry.h's conventions, and the specular continuations (mirror
+// reflection, dielectric reflection and refraction) that carry the derivatives along a
+// specular chain.
 #ifndef APM_DUAL_GEOMETRY_H
 #define APM_DUAL_GEOMETRY_H
 
@@ -41,7 +42,8 @@ APM_INLINE DRay DRay_Photon(float3 origin, float3 seed_point, float tmin) {
 APM_INLINE DRay DRay_Camera(__global const Camera* c, float x, float y) {
     Dual sx = Dual_AddF(Dual_Var(x, 0) * (2.0f / (float)c->width), -1.0f);
     Dual sy = Dual_AddF(Dual_Var(y, 1) * (-2.0f / (float)c->height), 1.0f);
-    DVec3 d = DVec3_Add(DVec3_FromScaled(F3(c->right), sx), DVec3_FromScaled(F3(c->up), sy));
+    DVec3 d =
+        DVec3_Add(DVec3_FromScaled(F3(c->right), sx), DVec3_FromScaled(F3(c->up), sy));
     DRay r;
     r.o = DVec3_Const(F3(c->origin));
     r.d = DVec3_Normalize(DVec3_AddF(d, F3(c->forward)));
@@ -51,11 +53,11 @@ APM_INLINE DRay DRay_Camera(__global const Camera* c, float x, float y) {
 }
 
 // ---- The smooth quantities that decide hit or miss ----
-// They are defined whether the centre ray hits or misses, so that their expansion predicts
-// a neighbour's hit from a centre miss (ALGORITHM.md section 2). The terms below are
-// polynomial in the ray (origin, direction); the decisions (disc >= 0, t in range, (u, v)
-// inside) are rational or quadratic in them and are evaluated exactly, per offset, from
-// the terms' predictions (footprint.h). Expanding t, u, v themselves would expand a
+// They are defined whether the centre ray hits or misses, so that their expansion
+// predicts a neighbour's hit from a centre miss (ALGORITHM.md section 2). The terms below
+// are polynomial in the ray (origin, direction); the decisions (disc >= 0, t in range,
+// (u, v) inside) are rational or quadratic in them and are evaluated exactly, per offset,
+// from the terms' predictions (footprint.h). Expanding t, u, v themselves would expand a
 // rational function with a pole where the ray is parallel to the plane: after a curved
 // mirror the second-order expansion then overshoots into false hits (measured: 3x the
 // false alarms; see python/tests/test_dual_predict.py).
@@ -69,7 +71,8 @@ APM_INLINE void DSphere_Terms(__global const Prim* p, const DRay* ray, Dual* b, 
 }
 
 // b and the discriminant b^2 - c.
-APM_INLINE void DSphere_Eval(__global const Prim* p, const DRay* ray, Dual* b, Dual* disc) {
+APM_INLINE void DSphere_Eval(__global const Prim* p, const DRay* ray, Dual* b,
+                             Dual* disc) {
     Dual c;
     DSphere_Terms(p, ray, b, &c);
     *disc = Dual_Sqr(*b) - c;
@@ -152,8 +155,8 @@ APM_INLINE int8 Planar_Inside8(float8 u, float8 v, bool quad) {
 // ---- Centre intersection with derivatives ----
 // geometry.h's Prim_Intersect on the centre (value) ray, returning t and (u, v) with
 // derivatives.
-APM_INLINE bool DPrim_Intersect(__global const Prim* p, const DRay* ray, float tmax, Dual* t,
-                                Dual* u, Dual* v) {
+APM_INLINE bool DPrim_Intersect(__global const Prim* p, const DRay* ray, float tmax,
+                                Dual* t, Dual* u, Dual* v) {
     if (p->type == APM_PRIM_SPHERE) {
         Dual b, disc;
         DSphere_Eval(p, ray, &b, &disc);

@@ -2,11 +2,11 @@
 // kernels include (ALGORITHM.md sections 2-4).
 //
 // The footprint traversal walks bvh.h's flattened BVH like Bvh_Traverse, but visits every
-// node whose box meets the beam enclosing the centre ray and the predicted neighbour rays,
-// evaluates those primitives with derivatives, and predicts the closest primitive at each
-// neighbour offset - so that an object the centre misses but a neighbour hits is found.
-// On top of it: one hop of a path with its disagreement bits (Predict_Hop), a whole
-// specular chain (Predict_Path) and the area-light tests (Predict_AreaLight).
+// node whose box meets the beam enclosing the centre ray and the predicted neighbour
+// rays, evaluates those primitives with derivatives, and predicts the closest primitive
+// at each neighbour offset - so that an object the centre misses but a neighbour hits is
+// found. On top of it: one hop of a path with its disagreement bits (Predict_Hop), a
+// whole specular chain (Predict_Path) and the area-light tests (Predict_AreaLight).
 #ifndef APM_FOOTPRINT_H
 #define APM_FOOTPRINT_H
 
@@ -26,10 +26,10 @@
 // sees positive directions; on axes where directions change sign (straddle) a box is
 // entered from either side and never left.
 typedef struct Beam {
-    float3 olo, ohi;      // origin interval (mirrored on neg axes)
-    float3 inv_fast;      // 1 / largest direction (straddle: 1 / largest positive)
-    float3 inv_slow;      // 1 / smallest direction (straddle: 1 / largest negative's size)
-    int3 neg, straddle;   // -1 where set
+    float3 olo, ohi;     // origin interval (mirrored on neg axes)
+    float3 inv_fast;     // 1 / largest direction (straddle: 1 / largest positive)
+    float3 inv_slow;     // 1 / smallest direction (straddle: 1 / largest negative's size)
+    int3 neg, straddle;  // -1 where set
     // Length of each offset's predicted direction (1 in unused lanes): a first-order
     // prediction of a unit vector is longer than 1 by up to ~|J d|^2 / 2, and plane
     // distances along it are rescaled by it so that every t is a distance.
@@ -89,9 +89,9 @@ APM_INLINE bool Box_HitBeam(__global const BvhNode* node, const Beam* b, float t
     float3 t1 = n1 * select(b->inv_fast, b->inv_slow, n1 >= 0.0f);
     // Straddling axes: an origin inside the slab may stay in it forever; from outside,
     // the fastest direction towards the slab enters first.
-    float3 ts = select(select((float3)(-INFINITY), (b->olo - bmax) * b->inv_slow,
-                              b->olo > bmax),
-                       n0 * b->inv_fast, n0 > 0.0f);
+    float3 ts =
+        select(select((float3)(-INFINITY), (b->olo - bmax) * b->inv_slow, b->olo > bmax),
+               n0 * b->inv_fast, n0 > 0.0f);
     t0 = select(t0, ts, b->straddle);
     t1 = select(t1, (float3)(INFINITY), b->straddle);
     float enter = fmax(fmax(t0.x, t0.y), fmax(t0.z, tmin));
@@ -103,8 +103,9 @@ APM_INLINE bool Box_HitBeam(__global const BvhNode* node, const Beam* b, float t
 // One primitive: returns the centre's distance (INFINITY: no hit beyond tmin) and writes
 // in *t8 the predicted distance at each offset (INFINITY: predicted miss). The terms of
 // dual_geometry.h are predicted per offset and the decision is evaluated exactly from
-// them; dlen is Beam.dlen. Only when the centre's distance is below `best` are its t, u, v
-// with derivatives written to *hit (so the any-hit test, best = -INFINITY, computes none).
+// them; dlen is Beam.dlen. Only when the centre's distance is below `best` are its t, u,
+// v with derivatives written to *hit (so the any-hit test, best = -INFINITY, computes
+// none).
 APM_INLINE float Footprint_Prim(__global const Prim* p, const DRay* ray, const Offsets* o,
                                 float8 dlen, float best, float8* t8, DHit* hit) {
     float tmin = ray->tmin;
@@ -114,8 +115,12 @@ APM_INLINE float Footprint_Prim(__global const Prim* p, const DRay* ray, const O
         DSphere_Terms(p, ray, &b, &c);
         float8 b8 = Dual_PredictAt(b, o);
         float8 d8 = b8 * b8 - Dual_PredictAt(c, o);
-        float8 r8 = Sphere_Root8(b8, d8, tmin);
-        *t8 = select((float8)(INFINITY), r8, (d8 >= 0.0f) & (r8 > tmin));
+        int8 real = d8 >= 0.0f;
+        *t8 = (float8)(INFINITY);
+        if (any(real)) {  // a sphere whose box the beam meets often misses all of it
+            float8 r8 = Sphere_Root8(b8, d8, tmin);
+            *t8 = select(*t8, r8, real & (r8 > tmin));
+        }
         float disc = b.s0 * b.s0 - c.s0;
         tc = disc >= 0.0f ? Sphere_Root(b.s0, disc, tmin) : -1.0f;
         tc = tc > tmin ? tc : INFINITY;
@@ -127,8 +132,8 @@ APM_INLINE float Footprint_Prim(__global const Prim* p, const DRay* ray, const O
     }
     bool quad = p->type == APM_PRIM_QUAD;
     DPlanarTerms k = DPlanar_Terms(p, ray);
-    // The predicted den, du, dv are those of the predicted (not unit) direction: tp is the
-    // parameter along it, which (u, v) need; tp * dlen is the distance.
+    // The predicted den, du, dv are those of the predicted (not unit) direction: tp is
+    // the parameter along it, which (u, v) need; tp * dlen is the distance.
     float8 den8 = Dual_PredictAt(k.den, o);
     float8 tp = Dual_PredictAt(k.num, o) / den8;
     float8 u8 = Dual_PredictAt(k.pu, o) + tp * Dual_PredictAt(k.du, o);
@@ -214,7 +219,11 @@ APM_INLINE Footprint Footprint_Closest(SceneRef s, const DRay* ray, const Offset
         if (sp == 0) break;
         node = stack[--sp];
     }
-    if (f.hit.prim >= 0) DHit_Finish(&f.hit, s.prims, ray);
+    if (f.hit.prim >= 0) {
+        DHit_Finish(&f.hit, s.prims, ray);
+    } else {
+        f.hit.x = f.hit.n = DVec3_Const((float3)(0.0f));  // defined, though meaningless
+    }
     return f;
 }
 
@@ -307,13 +316,14 @@ APM_INLINE Footprint Predict_Hop(SceneRef s, __global const Material* materials,
 #define APM_PATH_MAX 8
 
 typedef struct PathPrediction {
-    uint disagree;  // bit k: offset k's predicted classification differs from the centre's
-    uint code;      // the centre's classification (PathCode_Push over objects[])
-    int length;     // hops in the centre's classification
+    uint
+        disagree;  // bit k: offset k's predicted classification differs from the centre's
+    uint code;     // the centre's classification (PathCode_Push over objects[])
+    int length;    // hops in the centre's classification
     int objects[APM_PATH_MAX];  // the centre's object per hop, -1: a miss
-    DHit hit;       // the centre's last hit with derivatives (prim -1: the path missed)
-    float3 dir;     // the centre's direction arriving at that hit (value)
-    int nodes;      // footprint nodes visited, all hops
+    DHit hit;    // the centre's last hit with derivatives (prim -1: the path missed)
+    float3 dir;  // the centre's direction arriving at that hit (value)
+    int nodes;   // footprint nodes visited, all hops
 } PathPrediction;
 
 // Traces ray with derivatives through mirror and dielectric hits up to the first
@@ -322,13 +332,15 @@ typedef struct PathPrediction {
 // the refracted branch (else the reflected one); a centre TIR forces reflection, and
 // offsets predicted across the critical angle disagree when refraction was asked for.
 APM_INLINE PathPrediction Predict_Path(SceneRef s, __global const Material* materials,
-                                       DRay ray, const Offsets* o, int max_hops, float eps,
-                                       uint refract_bits) {
+                                       DRay ray, const Offsets* o, int max_hops,
+                                       float eps, uint refract_bits) {
     PathPrediction r;
     r.disagree = 0u;
     r.code = APM_PATH_CODE_INIT;
     r.length = 0;
     r.nodes = 0;
+    r.hit.prim = r.hit.object = -1;
+    r.dir = DVec3_Value(ray.d);
     int dielectric = 0;
     max_hops = min(max_hops, APM_PATH_MAX);
     for (int hop = 0; hop < max_hops; ++hop) {
@@ -364,22 +376,22 @@ typedef struct LightPrediction {
     int nodes;
 } LightPrediction;
 
-// The cosine threshold equivalent to the highlight threshold on the Phong lobe value
-// Lum(ks) (e+2)/(2 pi) cos^e toward the light: the lobe is monotone in the cosine, and the
-// cosine, nearly linear in L, predicts far better than its e-th power does.
+// The cosine threshold equivalent to the highlight threshold, a fraction of the Phong
+// lobe's peak (cos^e > threshold): the lobe is monotone in the cosine, and the cosine,
+// nearly linear in L, predicts far better than its e-th power does.
 APM_INLINE float Phong_HighlightCosine(__global const Material* m, float threshold) {
-    float peak = Luminance(F3(m->color1)) * (m->exponent + 2.0f) * (0.5f * APM_INV_PI);
-    if (peak <= 0.0f) return 2.0f;  // no lobe: never inside
-    return pow(fmax(threshold, 0.0f) / peak, 1.0f / m->exponent);
+    if (Luminance(F3(m->color1)) <= 0.0f) return 2.0f;  // no lobe: never inside
+    return pow(fmax(threshold, 0.0f), 1.0f / m->exponent);
 }
 
 // The three tests at shading point x (normal n facing the viewer wo) with the light's
-// centre L as seed, predicted at its 8 points. The shadow segment is traced only when some
-// light point may be lit (shade or shade_diff); tmin as in shade.cl (0 from an offset x).
+// centre L as seed, predicted at its 8 points. The shadow segment is traced only when
+// some light point may be lit (shade or shade_diff); tmin as in shade.cl (0 from an
+// offset x).
 APM_INLINE LightPrediction Predict_AreaLight(SceneRef s, __global const Light* light,
                                              __global const Material* m, float3 x,
-                                             float3 n, float3 wo, float highlight_threshold,
-                                             float tmin) {
+                                             float3 n, float3 wo,
+                                             float highlight_threshold, float tmin) {
     LightPrediction r;
     r.shadow = r.highlight = false;
     r.shadow_diff = r.highlight_diff = 0u;

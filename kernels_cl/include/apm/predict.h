@@ -52,10 +52,10 @@ APM_INLINE Offsets Offsets_Square(float3 axis, float h) {
     return Offsets_FromLanes(x, y, z, 4);
 }
 
-// Area light (ALGORITHM.md section 4, Fig. 4): its 4 vertices and 4 edge midpoints relative
-// to its centre, for a parallelogram p0 + u e1 + v e2:
-// k = 0..3: the vertices (u, v) = (0,0), (1,0), (1,1), (0,1);
-// k = 4..7: the edge midpoints (1/2,0), (1,1/2), (1/2,1), (0,1/2).
+// Area light (ALGORITHM.md section 4, Fig. 4): its 4 vertices and 4 edge midpoints
+// relative to its centre, for a parallelogram p0 + u e1 + v e2: k = 0..3: the vertices
+// (u, v) = (0,0), (1,0), (1,1), (0,1); k = 4..7: the edge midpoints (1/2,0), (1,1/2),
+// (1/2,1), (0,1/2).
 APM_INLINE Offsets Offsets_Light(float3 e1, float3 e2) {
     float8 su = (float8)(-0.5f, 0.5f, 0.5f, -0.5f, 0.0f, 0.5f, 0.0f, -0.5f);
     float8 sv = (float8)(-0.5f, -0.5f, 0.5f, 0.5f, -0.5f, 0.0f, 0.5f, 0.0f);
@@ -65,7 +65,8 @@ APM_INLINE Offsets Offsets_Light(float3 e1, float3 e2) {
 
 // Anti-aliasing (ALGORITHM.md section 4): a pixel's 4 corners and optionally its 4 edge
 // midpoints, in pixels from its centre (seed variables x, y):
-// k = 0..3: (-,-), (+,-), (+,+), (-,+) half a pixel; k = 4..7: (0,-), (+,0), (0,+), (-,0).
+// k = 0..3: (-,-), (+,-), (+,+), (-,+) half a pixel; k = 4..7: (0,-), (+,0), (0,+),
+// (-,0).
 APM_INLINE Offsets Offsets_Pixel(bool midpoints) {
     float8 x = (float8)(-0.5f, 0.5f, 0.5f, -0.5f, 0.0f, 0.5f, 0.0f, -0.5f);
     float8 y = (float8)(-0.5f, -0.5f, 0.5f, 0.5f, -0.5f, 0.0f, 0.5f, 0.0f);
