@@ -882,7 +882,7 @@ TEST(ShippedScenes, AllLoad) {
     for (const auto& e : fs::directory_iterator(kSource + "/scenes"))
         if (e.path().extension() == ".yaml") names.push_back(e.path().stem().string());
     for (const char* want :
-         {"cornell", "caustics", "penumbra", "glossy", "mesh", "furnace"})
+         {"cornell", "caustics", "penumbra", "glossy", "mesh", "furnace", "many_spheres"})
         EXPECT_NE(std::find(names.begin(), names.end(), want), names.end()) << want;
     for (const auto& name : names) {
         SCOPED_TRACE(name);
@@ -891,7 +891,8 @@ TEST(ShippedScenes, AllLoad) {
             apm::Scene s = apm::load_scene(path);
             EXPECT_FALSE(s.objects.empty());
             EXPECT_FALSE(s.area_lights.empty() && s.point_lights.empty());
-            if (name != "cornell") {  // the feature scenes render fast
+            // The feature scenes render fast; cornell and the weak case are the table's.
+            if (name != "cornell" && name != "many_spheres") {
                 EXPECT_LE(s.width * s.height, 200 * 150);
             }
         } catch (const SceneError& e) {

@@ -200,6 +200,7 @@ class ViewerEngine : public ::testing::Test {
                           APM_SOURCE_DIR + "/scenes/cornell.yaml' --quiet -o " + exr_ +
                           " --set image.width=30 --set image.height=45"
                           " --set photons.global=5000 --set photons.caustic=2000"
+                          " --set adaptive.global=5000 --set adaptive.caustic=2000"
                           " --set sampling.aa=2 --set sampling.light_samples=4";
         code_ = run(cmd).code;
     }
@@ -315,6 +316,16 @@ TEST_F(ViewerEngine, RerenderJobRendersInProcessWithTheKnobsChanged) {
     EXPECT_TRUE(d->camera);
     PixelInspection p = inspect_pixel(*d, 3, 3);
     EXPECT_EQ(p.sub_samples, 1);
+
+    // Saved with the engine's writers, it reads back as the same render.
+    save_render(*d, dir_->file("saved/rerender.exr"));
+    EXPECT_EQ(d->label, "rerender.exr");
+    RenderData back = load_render(dir_->file("saved/rerender.exr"));
+    EXPECT_TRUE(back.warnings.empty());
+    EXPECT_EQ(back.frame.beauty, d->frame.beauty);
+    EXPECT_EQ(back.frame.refine_shadow, d->frame.refine_shadow);
+    EXPECT_EQ(back.stats, d->stats);
+    EXPECT_EQ(back.global.size(), d->global.size());
 
     // Cancelled before its first progress report (after the kernel build): no result,
     // and the job takes the next render.
