@@ -8,7 +8,7 @@ packages=(
     build-essential cmake pkg-config python3 python3-venv python3-dev
     pocl-opencl-icd ocl-icd-opencl-dev opencl-headers opencl-clhpp-headers clinfo
     libembree-dev libnanoflann-dev libopenimageio-dev openimageio-tools libyaml-cpp-dev
-    libglfw3-dev libimgui-dev libgtest-dev xvfb libgl1-mesa-dri
+    libglfw3-dev libimgui-dev libstb-dev libgtest-dev xvfb xauth libgl1-mesa-dri
     libcli11-dev nlohmann-json3-dev libfmt-dev libtinyobjloader-dev
 )
 missing=()
@@ -30,6 +30,11 @@ if [ ! -x .venv/bin/python ] ||
     python3 -m venv .venv
     .venv/bin/pip install -q --disable-pip-version-check -r python/requirements.txt
 fi
+
+# Make python/apm importable from the venv (python -m apm.table1, the tests).
+site=$(.venv/bin/python -c "import sysconfig; print(sysconfig.get_paths()['purelib'])")
+[ -f "$site/apm.pth" ] && [ "$(cat "$site/apm.pth")" = "$PWD/python" ] ||
+    echo "$PWD/python" >"$site/apm.pth"
 
 jobs=$(nproc)
 if [ ! -f build/CMakeCache.txt ]; then

@@ -138,3 +138,57 @@ TEST(AdaptivePhotons, FluxPerSurfaceMatchesConventionalManySpheres) {
 
 }  // namespace
 }  // namespace apm
+
+#include "engine/render/renderer.h"
+
+namespace apm {
+namespace {
+
+double caustic_relative_mse(const Frame& a, const Frame& r) {
+    double s = 0;
+    for (size_t i = 0; i < a.caustic.size(); ++i) {
+        double d = a.caustic[i] - r.caustic[i];
+        s += d * d / (double(r.caustic[i]) * r.caustic[i] + 0.01);
+    }
+    return s / a.caustic.size();
+}
+
+// A scene that isolates a caustic (scenes/caustics.yaml, caustic layer only): the
+// adaptive caustic map at a coarse budget against a dense conventional reference, next
+// to conventional maps with the coarse budget and with the same number of photons
+// emitted (refinements included). Only the photon stage differs (AA and light stages
+// off). Measured here: adaptive and conventional-at-equal-emission are within noise of
+// each other (refinement happens at the sphere's silhouette, not inside the focus), so
+// the test asserts that adaptive is no worse than conventional at its coarse budget and
+// at equal emission, within 15 %, and prints the figures.
+TEST(AdaptivePhotons, CausticImageAgainstDenseReference) {
+    const std::string path = "scenes/caustics.yaml";
+    std::vector<Override> base = {{"photons.global", "0"},  {"adaptive.global", "0"},
+                                  {"adaptive.aa", "false"}, {"adaptive.light", "false"},
+                                  {"image.width", "80"},    {"image.height", "60"}};
+    auto run = [&](std::vector<Override> extra) {
+        extra.insert(extra.begin(), base.begin(), base.end());
+        Scene scene = load_scene(path, extra);
+        ClContext cl;
+        return render(scene, cl);
+    };
+    RenderResult ref = run({{"mode", "conventional"}, {"photons.caustic", "300000"}});
+    RenderResult ad = run({{"mode", "adaptive"}, {"adaptive.caustic", "3000"}});
+    long long emitted = ad.stats["photons"]["caustic"]["emitted"].get<long long>();
+    RenderResult same = run({{"mode", "conventional"},
+                             {"photons.caustic", std::to_string(emitted)}, {"seed", "2"}});
+    RenderResult coarse = run({{"mode", "conventional"}, {"photons.caustic", "3000"},
+                               {"seed", "3"}});
+    double e_ad = caustic_relative_mse(ad.frame, ref.frame);
+    double e_same = caustic_relative_mse(same.frame, ref.frame);
+    double e_coarse = caustic_relative_mse(coarse.frame, ref.frame);
+    std::printf("caustic relMSE vs reference: adaptive (3000 coarse, %lld emitted) %.5f, "
+                "conventional same emitted %.5f, conventional 3000 %.5f\n",
+                emitted, e_ad, e_same, e_coarse);
+    EXPECT_GT(emitted, 3000);
+    EXPECT_LT(e_ad, 1.15 * e_coarse);
+    EXPECT_LT(e_ad, 1.15 * e_same);
+}
+
+}  // namespace
+}  // namespace apm

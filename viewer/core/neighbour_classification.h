@@ -1,0 +1,31 @@
+// "Predicted vs actual classification at a pixel's neighbour points"
+// (shared/ALGORITHM.md section 4: the classification predicted by the centre ray's
+// derivatives at the pixel's corners and edge midpoints, against the classification
+// a ray actually traced there finds). The engine does not export it yet; a later
+// issue adds it to the outputs and fills in neighbour_classification() - the one
+// place the inspector asks for it.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "viewer/core/render_data.h"
+
+namespace apm::viewer {
+
+struct NeighbourPoint {
+    std::string where;              // "corner (-1/2, -1/2)", "edge (0, -1/2)", ...
+    float dx = 0, dy = 0;           // offset from the pixel centre, in pixels
+    std::string predicted, actual;  // classifications: object ids along the path
+    bool agrees() const { return predicted == actual; }
+};
+
+struct NeighbourClassification {
+    bool available = false;
+    std::string message;  // why not, when not available
+    std::vector<NeighbourPoint> points;
+};
+
+NeighbourClassification neighbour_classification(const RenderData& render, int x, int y);
+
+}  // namespace apm::viewer
