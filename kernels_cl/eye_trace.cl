@@ -48,6 +48,91 @@ __kernel void Eye_Classify(__global const BvhNode* nodes, __global const Prim* p
     side[i] = disagree ? params.aa_n : 1;
 }
 
+// ---- One pixel, for the viewer's inspector ----
+// The classification of the pixel's centre path (branches chosen by refract_bits as in
+// Predict_Path), per hop: the centre's object, each offset's predicted object, and the
+// object a ray traced for real through that neighbour point hits (plain floats, same
+// branch choices). out: [0] offsets, [1] hops, [2] disagree mask, then per hop
+// 1 + 2 * APM_MAX_OFFSETS ints: centre, predicted[8], actual[8] (-1: a miss,
+// -2: the neighbour's path ended before this hop).
+__kernel void Eye_Inspect(__global const BvhNode* nodes, __global const Prim* prims,
+                          __global const Material* materials, __global const Camera* camera,
+                          EyeParams params, int pixel, uint refract_bits,
+                          __global int* out) {
+    if (get_global_id(0) != 0) return;
+    const int stride = 1 + 2 * APM_MAX_OFFSETS;
+    float x = (float)(pixel % camera->width) + 0.5f;
+    float y = (float)(pixel / camera->width) + 0.5f;
+    SceneRef s = {nodes, prims};
+    Offsets o = Offsets_Pixel(params.aa_midpoints != 0);
+    DRay ray = DRay_Camera(camera, x, y);
+    int max_hops = min(params.max_specular_depth + 1, APM_PATH_MAX);
+    uint disagree = 0u;
+    int hops = 0, dielectric = 0;
+    for (int hop = 0; hop < max_hops; ++hop) {
+        Footprint f = Predict_Hop(s, materials, &ray, &o, &disagree);
+        __global int* row = out + 3 + hop * stride;
+        row[0] = f.hit.object;
+        vstore8(f.object, 0, row + 1);
+        hops = hop + 1;
+        if (f.hit.prim < 0) break;
+        __global const Material* m = materials + prims[f.hit.prim].material;
+        if (!Material_IsSpecular(m->type)) break;
+        if (m->type == APM_MAT_DIELECTRIC && ((refract_bits >> dielectric++) & 1u)) {
+            DRefract info;
+            DRay t = DRay_Refract(&ray, &f.hit, m->ior, params.ray_epsilon, &info);
+            ray = info.tir ? DRay_Reflect(&ray, &f.hit, params.ray_epsilon) : t;
+        } else {
+            ray = DRay_Reflect(&ray, &f.hit, params.ray_epsilon);
+        }
+    }
+    out[0] = o.count;
+    out[1] = hops;
+    out[2] = (int)disagree;
+    float ox[8], oy[8];
+    vstore8(o.x, 0, ox);
+    vstore8(o.y, 0, oy);
+    for (int k = 0; k < o.count; ++k) {
+        Ray r;
+        r.o = F3(camera->origin);
+        r.d = Camera_Direction(camera, x + ox[k], y + oy[k]);
+        r.tmin = 0.0f;
+        r.tmax = INFINITY;
+        int d = 0;
+        bool alive = true;
+        for (int hop = 0; hop < hops; ++hop) {
+            __global int* actual = out + 3 + hop * stride + 1 + APM_MAX_OFFSETS;
+            if (!alive) {
+                actual[k] = -2;
+                continue;
+            }
+            Hit h = Bvh_Traverse(s, &r, false);
+            actual[k] = h.prim < 0 ? -1 : prims[h.prim].object;
+            if (h.prim < 0) {
+                alive = false;
+                continue;
+            }
+            __global const Material* m = materials + prims[h.prim].material;
+            float3 xh = r.o + h.t * r.d;
+            float3 ng = Prim_Normal(prims + h.prim, xh);
+            bool front = dot(ng, r.d) < 0.0f;
+            float3 n = front ? ng : -ng;
+            alive = Material_IsSpecular(m->type);
+            if (!alive) continue;
+            bool refract = m->type == APM_MAT_DIELECTRIC && ((refract_bits >> d++) & 1u);
+            float eta = front ? 1.0f / m->ior : m->ior;
+            if (refract && Fresnel_Dielectric(-dot(r.d, n), eta) < 1.0f) {
+                r.d = Refract(r.d, n, eta);
+                r.o = xh - n * params.ray_epsilon;
+            } else {
+                r.d = Reflect(r.d, n);
+                r.o = xh + n * params.ray_epsilon;
+            }
+            r.tmin = params.ray_epsilon;
+        }
+    }
+}
+
 // One work-item per sub-sample of the tile. sample_pixel[s] is its pixel;
 // sample_sub[s] = sub-sample index | (side << 16): a supersampled pixel has side = n
 // and n x n stratified, jittered sub-samples; a pixel that is not has side = 1 and

@@ -141,7 +141,7 @@ TEST(ViewerData, InspectorReportsValuesAndRefinementOfAPixel) {
     EXPECT_EQ(p.light_samples, 16);  // sampling.light_samples
     EXPECT_EQ(p.reason(), "AA supersampled; light oversampled: shadow, highlight");
     EXPECT_FALSE(p.neighbours.available);
-    EXPECT_EQ(p.neighbours.message, "not available in this build");
+    EXPECT_EQ(p.neighbours.message, "unknown scene file (pass --scene)");  // synthetic
 
     PixelInspection q = inspect_pixel(d, 10, 1);  // nothing refined
     EXPECT_FALSE(q.aa_refined);

@@ -173,7 +173,7 @@ TEST(ViewerGui, InspectPrintsThePixelsValuesAsJson) {
     EXPECT_EQ(j["refined"]["light_causes"], nlohmann::json({"shadow", "highlight"}));
     EXPECT_EQ(j["samples"]["sub_samples"], 9);
     EXPECT_EQ(j["samples"]["light_samples"], 16);
-    EXPECT_EQ(j["neighbours"]["message"], "not available in this build");
+    EXPECT_EQ(j["neighbours"]["message"], "unknown scene file (pass --scene)");
 
     r = run(viewer() + " " + exr + " --inspect 20,1");  // nothing refined
     nlohmann::json k = nlohmann::json::parse(r.out);

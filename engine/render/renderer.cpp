@@ -222,7 +222,8 @@ RenderResult render(const Scene& scene, ClContext& cl, const RenderOptions& opti
     st["rays"] = {{"eye", eye_rays},
                   {"shadow", shadow_rays},
                   {"photon", photons.global_stats.rays + photons.caustic_stats.rays}};
-    st["scene"] = {{"objects", scene.objects.size()},
+    st["scene"] = {{"path", scene.path},
+                   {"objects", scene.objects.size()},
                    {"primitives", cs.prims.size()},
                    {"bvh_nodes", cs.bvh.nodes.size()},
                    {"bvh_depth", cs.bvh.depth},

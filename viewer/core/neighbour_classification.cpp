@@ -1,14 +1,78 @@
-// The data access behind the inspector's "predicted vs actual classification" section.
+// The data access behind the inspector's "predicted vs actual classification" section:
+// the engine re-traces the one pixel in-process (apm::inspect_pixel).
 #include "viewer/core/neighbour_classification.h"
+
+#include <fmt/format.h>
+
+#include "engine/render/inspect.h"
 
 namespace apm::viewer {
 
-NeighbourClassification neighbour_classification(const RenderData& /*render*/, int /*x*/,
-                                                 int /*y*/) {
-    // No engine output carries per-neighbour predictions yet (docs/OUTPUTS.md).
+namespace {
+
+// The render's effective settings as --set overrides, so that the re-traced scene has
+// the same image size, camera and adaptive settings as the render.
+std::vector<Override> overrides_from(const nlohmann::json& settings) {
+    std::vector<Override> out;
+    for (const auto& [section, value] : settings.items()) {
+        if (value.is_object()) {
+            for (const auto& [key, v] : value.items())
+                out.push_back({section + "." + key, v.is_string() ? v.get<std::string>() : v.dump()});
+        } else {
+            out.push_back({section, value.is_string() ? value.get<std::string>() : value.dump()});
+        }
+    }
+    return out;
+}
+
+std::string describe(const Scene& scene, const std::vector<int>& path) {
+    std::string s;
+    for (int id : path) {
+        if (id == -2) break;
+        if (!s.empty()) s += " > ";
+        if (id == -1)
+            s += "miss";
+        else if (id < static_cast<int>(scene.objects.size()))
+            s += scene.objects[id].name;
+        else
+            s += "light";
+    }
+    return s;
+}
+
+}  // namespace
+
+NeighbourClassification neighbour_classification(const RenderData& render, int x, int y) {
     NeighbourClassification c;
-    c.available = false;
-    c.message = "not available in this build";
+    std::string path = render.scene_path;
+    if (path.empty() && render.has_stats() && render.stats.contains("scene") &&
+        render.stats["scene"].contains("path"))
+        path = render.stats["scene"]["path"].get<std::string>();
+    if (path.empty()) {
+        c.message = "unknown scene file (pass --scene)";
+        return c;
+    }
+    try {
+        std::vector<Override> ov;
+        if (render.has_stats() && render.stats.contains("settings"))
+            ov = overrides_from(render.stats["settings"]);
+        Scene scene = load_scene(path, ov);
+        ClContext cl;
+        PixelInspection p = inspect_pixel(scene, cl, x, y);
+        for (size_t k = 0; k < p.dx.size(); ++k) {
+            NeighbourPoint pt;
+            pt.dx = p.dx[k];
+            pt.dy = p.dy[k];
+            pt.where = fmt::format("{} ({:+.1f}, {:+.1f})", k < 4 ? "corner" : "edge", pt.dx,
+                                   pt.dy);
+            pt.predicted = describe(scene, p.predicted[k]);
+            pt.actual = describe(scene, p.actual[k]);
+            c.points.push_back(pt);
+        }
+        c.available = true;
+    } catch (const std::exception& e) {
+        c.message = e.what();
+    }
     return c;
 }
 

@@ -1,0 +1,28 @@
+// One pixel's anti-aliasing decision, re-traced in-process for the viewer's inspector:
+// the classification of its centre path predicted at the neighbour points against
+// the classification that rays traced through those points really have.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "engine/cl/cl_context.h"
+#include "engine/scene/scene.h"
+
+namespace apm {
+
+struct PixelInspection {
+    // The neighbour points' offsets from the pixel centre, in pixels (corners, then
+    // edge midpoints when adaptive.aa_midpoints is set).
+    std::vector<float> dx, dy;
+    std::vector<int> centre;                      // object id per hop, -1: a miss
+    std::vector<std::vector<int>> predicted;      // [point][hop]
+    std::vector<std::vector<int>> actual;         // [point][hop], -2: path ended
+    uint32_t disagree = 0;                        // bit k: point k predicted to differ
+};
+
+// refract_bits: at the k-th dielectric hit, bit k picks refraction (else reflection).
+PixelInspection inspect_pixel(const Scene& scene, ClContext& cl, int x, int y,
+                              uint32_t refract_bits = ~0u);
+
+}  // namespace apm
