@@ -203,3 +203,43 @@ TEST(AdaptiveImage, AgreesWithConventionalWithinSeedNoise) {
 
 }  // namespace
 }  // namespace apm
+
+namespace apm {
+namespace {
+
+// Where nothing varies over the light (a floor under an area light, no occluder), the
+// adaptive centre-only evaluation and the m-sample estimate estimate the same integral:
+// the closed form against 32 x 32 stratified samples, pixel by pixel.
+TEST(AdaptiveLight, CentreEvaluationEqualsTheOversampledEstimateWhereNothingVaries) {
+    const char* yaml = R"(
+image: {width: 40, height: 30}
+camera: {position: [0, 2, 3], look_at: [0, 0, 0], fov: 50}
+materials: {floor: {type: diffuse, albedo: 0.6}}
+shapes:
+  - {type: quad, corner: [-2, 0, 2], edge1: [4, 0, 0], edge2: [0, 0, -4], material: floor}
+lights:
+  - {type: area, center: [0.3, 1.5, -0.2], edge1: [0.8, 0, 0], edge2: [0, 0, 0.5], radiance: 5}
+photons: {caustic: 0, global: 0}
+sampling: {aa: 1}
+)";
+    ClContext cl;
+    Scene adaptive = load_scene_from_string(yaml, "flat.yaml", {{"mode", "adaptive"}});
+    Scene dense = load_scene_from_string(
+        yaml, "flat.yaml", {{"mode", "conventional"}, {"sampling.light_samples", "1024"}});
+    RenderResult a = render(adaptive, cl), d = render(dense, cl);
+    EXPECT_EQ(a.stats["pixels"]["light_oversampled"], 0);
+    double worst = 0;
+    int lit = 0;
+    for (size_t i = 0; i < a.frame.direct.size(); ++i) {
+        if (d.frame.direct[i] <= 0) continue;
+        ++lit;
+        worst = std::max(worst, std::fabs(double(a.frame.direct[i]) / d.frame.direct[i] - 1));
+    }
+    std::printf("%d lit channels, worst relative difference %.2e\n", lit, worst);
+    ASSERT_GT(lit, 2000);
+    // 1024 stratified samples of a smooth integrand: well under 0.3 % error.
+    EXPECT_LT(worst, 3e-3);
+}
+
+}  // namespace
+}  // namespace apm
