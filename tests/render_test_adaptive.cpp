@@ -98,7 +98,7 @@ TEST(AdaptiveLight, HighlightMarksSurroundTheHighlightBorder) {
             V d = cam.dir(x + 0.5, y + 0.5);
             Hit64 hit = cast(scene, cam.o, d);
             if (hit.object < 0) continue;
-            const Material& m = scene.materials[scene.objects[hit.object].material];
+            const MaterialSpec& m = scene.materials[scene.objects[hit.object].material];
             if (m.type != MaterialType::Phong) continue;
             V p = add(cam.o, mul(d, hit.t)), n = hit.n, wo = mul(d, -1);
             // The lobe, relative to its peak, over a dense grid of light points: the
@@ -225,7 +225,8 @@ sampling: {aa: 1}
     ClContext cl;
     Scene adaptive = load_scene_from_string(yaml, "flat.yaml", {{"mode", "adaptive"}});
     Scene dense = load_scene_from_string(
-        yaml, "flat.yaml", {{"mode", "conventional"}, {"sampling.light_samples", "1024"}});
+        yaml, "flat.yaml",
+        {{"mode", "conventional"}, {"sampling.light_samples", "1024"}});
     RenderResult a = render(adaptive, cl), d = render(dense, cl);
     EXPECT_EQ(a.stats["pixels"]["light_oversampled"], 0);
     double worst = 0;
@@ -233,7 +234,8 @@ sampling: {aa: 1}
     for (size_t i = 0; i < a.frame.direct.size(); ++i) {
         if (d.frame.direct[i] <= 0) continue;
         ++lit;
-        worst = std::max(worst, std::fabs(double(a.frame.direct[i]) / d.frame.direct[i] - 1));
+        worst =
+            std::max(worst, std::fabs(double(a.frame.direct[i]) / d.frame.direct[i] - 1));
     }
     std::printf("%d lit channels, worst relative difference %.2e\n", lit, worst);
     ASSERT_GT(lit, 2000);

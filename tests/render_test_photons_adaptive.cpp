@@ -176,15 +176,17 @@ TEST(AdaptivePhotons, CausticImageAgainstDenseReference) {
     RenderResult ad = run({{"mode", "adaptive"}, {"adaptive.caustic", "3000"}});
     long long emitted = ad.stats["photons"]["caustic"]["emitted"].get<long long>();
     RenderResult same = run({{"mode", "conventional"},
-                             {"photons.caustic", std::to_string(emitted)}, {"seed", "2"}});
-    RenderResult coarse = run({{"mode", "conventional"}, {"photons.caustic", "3000"},
-                               {"seed", "3"}});
+                             {"photons.caustic", std::to_string(emitted)},
+                             {"seed", "2"}});
+    RenderResult coarse =
+        run({{"mode", "conventional"}, {"photons.caustic", "3000"}, {"seed", "3"}});
     double e_ad = caustic_relative_mse(ad.frame, ref.frame);
     double e_same = caustic_relative_mse(same.frame, ref.frame);
     double e_coarse = caustic_relative_mse(coarse.frame, ref.frame);
-    std::printf("caustic relMSE vs reference: adaptive (3000 coarse, %lld emitted) %.5f, "
-                "conventional same emitted %.5f, conventional 3000 %.5f\n",
-                emitted, e_ad, e_same, e_coarse);
+    std::printf(
+        "caustic relMSE vs reference: adaptive (3000 coarse, %lld emitted) %.5f, "
+        "conventional same emitted %.5f, conventional 3000 %.5f\n",
+        emitted, e_ad, e_same, e_coarse);
     EXPECT_GT(emitted, 3000);
     EXPECT_LT(e_ad, 1.15 * e_coarse);
     EXPECT_LT(e_ad, 1.15 * e_same);

@@ -947,7 +947,7 @@ TEST(ShippedScenes, CornellIsThePapersScene) {
     // Wall colours: white floor/ceiling/back/front, red left (-x), green right (+x).
     for (const auto& q : s.quads) {
         Vec3 n = quad_normal(q);
-        const apm::Material& m = s.materials[s.objects[q.object].material];
+        const apm::MaterialSpec& m = s.materials[s.objects[q.object].material];
         ASSERT_EQ(m.type, apm::MaterialType::Diffuse);
         if (n.x > 0.5f) {  // the left wall, facing +x
             EXPECT_GT(m.albedo.x, 2 * m.albedo.y);
@@ -963,7 +963,7 @@ TEST(ShippedScenes, CornellIsThePapersScene) {
     ASSERT_EQ(s.spheres.size(), 3u);
     std::multiset<apm::MaterialType> types;
     for (const auto& sp : s.spheres) {
-        const apm::Material& m = s.materials[s.objects[sp.object].material];
+        const apm::MaterialSpec& m = s.materials[s.objects[sp.object].material];
         types.insert(m.type);
         if (m.type == apm::MaterialType::Dielectric) EXPECT_FLOAT_EQ(m.ior, 1.5f);
         EXPECT_NEAR(sp.center.y - sp.radius, lo.y, 1e-4f) << "rests on the floor";
@@ -1007,7 +1007,7 @@ TEST(ShippedScenes, CornellIsThePapersScene) {
             Vec3 w = d / std::sqrt(r2);
             E += L.radiance.y * w.y * apm::dot(w, ln * -1.0f) / r2 * dA;
         }
-    const apm::Material* floor = nullptr;
+    const apm::MaterialSpec* floor = nullptr;
     for (const auto& q : s.quads)
         if (quad_normal(q).y > 0.5f) floor = &s.materials[s.objects[q.object].material];
     ASSERT_NE(floor, nullptr);
@@ -1016,7 +1016,7 @@ TEST(ShippedScenes, CornellIsThePapersScene) {
     EXPECT_LE(radiance, 0.8);
 
     // The camera: inside the room, in its front half, looking at the back wall (-z).
-    const apm::Camera& cam = s.camera;
+    const apm::CameraSpec& cam = s.camera;
     for (int a = 0; a < 3; ++a) {
         EXPECT_GT(cam.position[a], lo[a]);
         EXPECT_LT(cam.position[a], hi[a]);
@@ -1033,7 +1033,7 @@ TEST(ShippedScenes, FurnaceIsAClosedHalfAlbedoBoxWithALightInside) {
     EXPECT_TRUE(s.spheres.empty());
     EXPECT_TRUE(s.triangles.empty());
     for (const auto& o : s.objects) {
-        const apm::Material& m = s.materials[o.material];
+        const apm::MaterialSpec& m = s.materials[o.material];
         EXPECT_EQ(m.type, apm::MaterialType::Diffuse);
         expect_vec(m.albedo, Vec3(0.5f));
     }
@@ -1046,7 +1046,7 @@ TEST(ShippedScenes, FurnaceIsAClosedHalfAlbedoBoxWithALightInside) {
 }
 
 TEST(ShippedScenes, FeatureScenesHoldTheirFeature) {
-    auto material_of = [](const apm::Scene& s, int object) -> const apm::Material& {
+    auto material_of = [](const apm::Scene& s, int object) -> const apm::MaterialSpec& {
         return s.materials[s.objects[object].material];
     };
     apm::Scene caustics = apm::load_scene(kSource + "/scenes/caustics.yaml");
@@ -1068,7 +1068,7 @@ TEST(ShippedScenes, FeatureScenesHoldTheirFeature) {
     apm::Scene glossy = apm::load_scene(kSource + "/scenes/glossy.yaml");
     std::set<float> exponents;
     for (const auto& sp : glossy.spheres) {
-        const apm::Material& m = material_of(glossy, sp.object);
+        const apm::MaterialSpec& m = material_of(glossy, sp.object);
         EXPECT_EQ(m.type, apm::MaterialType::Phong);
         exponents.insert(m.exponent);
     }

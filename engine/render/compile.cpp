@@ -23,7 +23,7 @@ abi::Prim planar(int type, Vec3 p0, Vec3 e1, Vec3 e2, int material, int object) 
     return p;
 }
 
-abi::Material to_abi(const Material& m) {
+abi::Material to_abi(const MaterialSpec& m) {
     abi::Material out{};
     out.light = -1;
     switch (m.type) {
@@ -146,7 +146,7 @@ CompiledScene compile_scene(const Scene& scene) {
     out.ray_epsilon = 1e-5f * std::max(1.0f, out.scene_radius);
 
     // Camera: image-plane half-extents scaled by the field of view.
-    const Camera& c = scene.camera;
+    const CameraSpec& c = scene.camera;
     Vec3 fwd = normalize(c.look_at - c.position);
     Vec3 right = normalize(cross(fwd, c.up));
     Vec3 up = cross(right, fwd);

@@ -19,7 +19,8 @@ constexpr float kDy[8] = {-0.5f, -0.5f, 0.5f, 0.5f, -0.5f, 0.0f, 0.5f, 0.0f};
 PixelInspection inspect_pixel(const Scene& scene, ClContext& cl, int x, int y,
                               uint32_t refract_bits) {
     if (x < 0 || y < 0 || x >= scene.width || y >= scene.height)
-        throw std::runtime_error(fmt::format("pixel ({}, {}) is outside the image", x, y));
+        throw std::runtime_error(
+            fmt::format("pixel ({}, {}) is outside the image", x, y));
     CompiledScene cs = compile_scene(scene);
     DeviceScene dev(cl, cs.bvh.nodes, cs.prims, cs.materials, cs.lights, cs.camera);
     cl::Kernel k(cl.build("eye_trace.cl",

@@ -15,10 +15,10 @@ struct PixelInspection {
     // The neighbour points' offsets from the pixel centre, in pixels (corners, then
     // edge midpoints when adaptive.aa_midpoints is set).
     std::vector<float> dx, dy;
-    std::vector<int> centre;                      // object id per hop, -1: a miss
-    std::vector<std::vector<int>> predicted;      // [point][hop]
-    std::vector<std::vector<int>> actual;         // [point][hop], -2: path ended
-    uint32_t disagree = 0;                        // bit k: point k predicted to differ
+    std::vector<int> centre;                  // object id per hop, -1: a miss
+    std::vector<std::vector<int>> predicted;  // [point][hop]
+    std::vector<std::vector<int>> actual;     // [point][hop], -2: path ended
+    uint32_t disagree = 0;                    // bit k: point k predicted to differ
 };
 
 // refract_bits: at the k-th dielectric hit, bit k picks refraction (else reflection).

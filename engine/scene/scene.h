@@ -21,7 +21,7 @@ class SceneError : public std::runtime_error {
 
 enum class MaterialType { Diffuse, Mirror, Dielectric, Phong };
 
-struct Material {
+struct MaterialSpec {
     std::string name;
     MaterialType type = MaterialType::Diffuse;
     Vec3 albedo{0.8f};       // diffuse
@@ -72,7 +72,7 @@ struct PointLight {
     Vec3 intensity{1.0f};
 };
 
-struct Camera {
+struct CameraSpec {
     Vec3 position{0, 0, 5};
     Vec3 look_at{0, 0, 0};
     Vec3 up{0, 1, 0};
@@ -121,8 +121,8 @@ struct OutputSettings {
 struct Scene {
     std::string path;  // the file it was loaded from
     int width = 300, height = 450;
-    Camera camera;
-    std::vector<Material> materials;
+    CameraSpec camera;
+    std::vector<MaterialSpec> materials;
     std::vector<Object> objects;
     std::vector<Sphere> spheres;
     std::vector<Quad> quads;          // includes the 6 faces of each box

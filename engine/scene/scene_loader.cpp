@@ -156,11 +156,11 @@ const Fields<Scene> kImageFields = {
     {.key = "width", .member = &Scene::width, .rule = kImageSide},
     {.key = "height", .member = &Scene::height, .rule = kImageSide},
 };
-const Fields<Camera> kCameraFields = {
-    {.key = "position", .member = &Camera::position},
-    {.key = "look_at", .member = &Camera::look_at},
-    {.key = "up", .member = &Camera::up},
-    {.key = "fov", .member = &Camera::fov_deg, .rule = kFov},
+const Fields<CameraSpec> kCameraFields = {
+    {.key = "position", .member = &CameraSpec::position},
+    {.key = "look_at", .member = &CameraSpec::look_at},
+    {.key = "up", .member = &CameraSpec::up},
+    {.key = "fov", .member = &CameraSpec::fov_deg, .rule = kFov},
 };
 const Fields<PhotonSettings> kPhotonFields = {
     // 0 photons is allowed for either map: it switches that map off.
@@ -204,21 +204,24 @@ const Fields<OutputSettings> kOutputFields = {
 
 // Materials, by type. Reflectances are limited to [0, 1] because photon tracing uses them
 // as Russian-roulette probabilities.
-const std::map<MaterialType, Fields<Material>> kMaterialFields = {
+const std::map<MaterialType, Fields<MaterialSpec>> kMaterialFields = {
     {MaterialType::Diffuse,
-     {{.key = "albedo", .member = &Material::albedo, .rule = kUnit, .broadcast = true}}},
+     {{.key = "albedo",
+       .member = &MaterialSpec::albedo,
+       .rule = kUnit,
+       .broadcast = true}}},
     {MaterialType::Mirror,
      {{.key = "reflectance",
-       .member = &Material::reflectance,
+       .member = &MaterialSpec::reflectance,
        .rule = kUnit,
        .broadcast = true}}},
     {MaterialType::Dielectric,
-     {{.key = "ior", .member = &Material::ior, .rule = kPositive},
-      {.key = "tint", .member = &Material::tint, .rule = kUnit, .broadcast = true}}},
+     {{.key = "ior", .member = &MaterialSpec::ior, .rule = kPositive},
+      {.key = "tint", .member = &MaterialSpec::tint, .rule = kUnit, .broadcast = true}}},
     {MaterialType::Phong,
-     {{.key = "kd", .member = &Material::kd, .rule = kUnit, .broadcast = true},
-      {.key = "ks", .member = &Material::ks, .rule = kUnit, .broadcast = true},
-      {.key = "exponent", .member = &Material::exponent, .rule = kPositive}}},
+     {{.key = "kd", .member = &MaterialSpec::kd, .rule = kUnit, .broadcast = true},
+      {.key = "ks", .member = &MaterialSpec::ks, .rule = kUnit, .broadcast = true},
+      {.key = "exponent", .member = &MaterialSpec::exponent, .rule = kPositive}}},
 };
 
 // Shapes and lights are read into one flat record each; the type's table says which of
@@ -584,7 +587,7 @@ class Loader {
     int material_index(const YAML::Node& ref) const;
     void load_meshes();
     static void check_camera(Loader& l, const YAML::Node& node, const Present& p,
-                             const Camera& c);
+                             const CameraSpec& c);
 
     Reporter& rep_;
     fs::path base_dir_;
@@ -605,8 +608,8 @@ const std::vector<Loader::Section>& Loader::sections() {
     static const std::vector<Section> list = {
         struct_section<Scene>("image", kImageFields,
                               [](Scene& s) -> Scene& { return s; }),
-        struct_section<Camera>(
-            "camera", kCameraFields, [](Scene& s) -> Camera& { return s.camera; },
+        struct_section<CameraSpec>(
+            "camera", kCameraFields, [](Scene& s) -> CameraSpec& { return s.camera; },
             &Loader::check_camera),
         {"materials", &Loader::read_materials, {}},
         {"shapes", &Loader::read_shapes, {}},
@@ -826,7 +829,7 @@ const auto& Loader::find_type(const YAML::Node& t, std::string_view what,
 }
 
 void Loader::check_camera(Loader& l, const YAML::Node& node, const Present& p,
-                          const Camera& c) {
+                          const CameraSpec& c) {
     auto at = [&](const char* key) { return p.count(key) ? p.at(key) : node; };
     Vec3 dir = c.look_at - c.position;
     if (!(length(dir) > 0))
@@ -855,9 +858,9 @@ void Loader::read_materials(const YAML::Node& n) {
             fail(v, fmt::format(
                         "{} must be a map like {{type: diffuse, albedo: 0.8}}, got {}",
                         where.name, describe(v)));
-        Material m;
+        MaterialSpec m;
         m.name = name;
-        // No `type:` means diffuse, the Material default.
+        // No `type:` means diffuse, the MaterialSpec default.
         if (v.IsMap())
             if (auto t = find_key(v, "type"))
                 m.type = find_type(*t, "material", kMaterialTypes).value;

@@ -17,9 +17,11 @@ std::vector<Override> overrides_from(const nlohmann::json& settings) {
     for (const auto& [section, value] : settings.items()) {
         if (value.is_object()) {
             for (const auto& [key, v] : value.items())
-                out.push_back({section + "." + key, v.is_string() ? v.get<std::string>() : v.dump()});
+                out.push_back({section + "." + key,
+                               v.is_string() ? v.get<std::string>() : v.dump()});
         } else {
-            out.push_back({section, value.is_string() ? value.get<std::string>() : value.dump()});
+            out.push_back(
+                {section, value.is_string() ? value.get<std::string>() : value.dump()});
         }
     }
     return out;
@@ -63,8 +65,8 @@ NeighbourClassification neighbour_classification(const RenderData& render, int x
             NeighbourPoint pt;
             pt.dx = p.dx[k];
             pt.dy = p.dy[k];
-            pt.where = fmt::format("{} ({:+.1f}, {:+.1f})", k < 4 ? "corner" : "edge", pt.dx,
-                                   pt.dy);
+            pt.where = fmt::format("{} ({:+.1f}, {:+.1f})", k < 4 ? "corner" : "edge",
+                                   pt.dx, pt.dy);
             pt.predicted = describe(scene, p.predicted[k]);
             pt.actual = describe(scene, p.actual[k]);
             c.points.push_back(pt);
