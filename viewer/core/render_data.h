@@ -67,7 +67,7 @@ inline int photon_depth(const abi::Photon& p) {
 struct RenderData {
     std::string label;       // what the UI calls it: the file name, or "re-render 2"
     std::string exr_path;    // empty for an in-process render not saved yet
-    std::string scene_path;  // known for in-process renders (the stats do not name it)
+    std::string scene_path;  // in-process renders; else stats["scene"]["path"]
     Frame frame;
     nlohmann::json stats;  // null when there was no stats file
     std::vector<abi::Photon> caustic, global;

@@ -24,7 +24,7 @@ struct PixelPos {
 struct ViewerOptions {
     std::string exr;       // render A
     std::string compare;   // render B
-    std::string scene;     // for re-renders (the stats do not name the scene file)
+    std::string scene;     // for re-renders; default: the stats' scene.path
     std::string overlays;  // "aa,shadow,photons", "all" or "none"
     std::optional<float> opacity;  // for every overlay
     float exposure = 0, diff_exposure = 0;
