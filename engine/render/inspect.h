@@ -19,10 +19,13 @@ struct PixelInspection {
     std::vector<std::vector<int>> predicted;  // [point][hop]
     std::vector<std::vector<int>> actual;     // [point][hop], -2: path ended
     uint32_t disagree = 0;                    // bit k: point k predicted to differ
+    uint32_t refract_bits =
+        0;  // the branch pattern shown (bit k: refract at glass hit k)
 };
 
-// refract_bits: at the k-th dielectric hit, bit k picks refraction (else reflection).
-PixelInspection inspect_pixel(const Scene& scene, ClContext& cl, int x, int y,
-                              uint32_t refract_bits = ~0u);
+// Like the adaptive AA decision (Eye_Classify), tries every reflect/refract pattern of
+// the first 3 glass hits and reports the first whose prediction disagrees (else the
+// last one tried): so `disagree != 0` exactly where the render supersampled the pixel.
+PixelInspection inspect_pixel(const Scene& scene, ClContext& cl, int x, int y);
 
 }  // namespace apm

@@ -104,7 +104,9 @@ nlohmann::json to_json(const PixelInspection& p) {
                            {"dy", q.dy},
                            {"predicted", q.predicted},
                            {"actual", q.actual},
-                           {"agrees", q.agrees()}});
+                           {"agrees", q.agrees()},
+                           {"verdict", q.verdict()}});
+        nb["centre"] = p.neighbours.centre;
         nb["points"] = pts;
     } else {
         nb["message"] = p.neighbours.message;

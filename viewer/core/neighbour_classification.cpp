@@ -61,6 +61,7 @@ NeighbourClassification neighbour_classification(const RenderData& render, int x
         Scene scene = load_scene(path, ov);
         ClContext cl;
         PixelInspection p = inspect_pixel(scene, cl, x, y);
+        c.centre = describe(scene, p.centre);
         for (size_t k = 0; k < p.dx.size(); ++k) {
             NeighbourPoint pt;
             pt.dx = p.dx[k];
@@ -69,6 +70,8 @@ NeighbourClassification neighbour_classification(const RenderData& render, int x
                                    pt.dx, pt.dy);
             pt.predicted = describe(scene, p.predicted[k]);
             pt.actual = describe(scene, p.actual[k]);
+            pt.predicted_differs = (p.disagree >> k) & 1u;
+            pt.actual_differs = pt.actual != c.centre;
             c.points.push_back(pt);
         }
         c.available = true;

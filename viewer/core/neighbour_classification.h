@@ -16,12 +16,19 @@ struct NeighbourPoint {
     std::string where;              // "corner (-1/2, -1/2)", "edge (0, -1/2)", ...
     float dx = 0, dy = 0;           // offset from the pixel centre, in pixels
     std::string predicted, actual;  // classifications: object ids along the path
+    bool predicted_differs = false, actual_differs = false;  // from the centre's
     bool agrees() const { return predicted == actual; }
+    // "same", "edge found", "edge missed" or "false alarm".
+    const char* verdict() const {
+        if (predicted_differs) return actual_differs ? "edge found" : "false alarm";
+        return actual_differs ? "edge missed" : "same";
+    }
 };
 
 struct NeighbourClassification {
     bool available = false;
     std::string message;  // why not, when not available
+    std::string centre;   // the centre path's classification
     std::vector<NeighbourPoint> points;
 };
 

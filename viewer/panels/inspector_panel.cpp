@@ -97,13 +97,14 @@ void inspector_panel(ViewerState& s) {
         ImGui::BulletText("refined: %s", q.reason().c_str());
     }
 
-    // ---- Predicted vs actual classification (kept apart: a later engine issue) ----
+    // ---- Predicted vs actual classification (the engine re-traces the pixel) ----
     ImGui::Separator();
     ImGui::TextWrapped("Predicted vs actual classification at neighbour points");
     if (!p.neighbours.available) {
         ImGui::TextDisabled("%s", p.neighbours.message.c_str());
         return;
     }
+    ImGui::TextWrapped("centre: %s", p.neighbours.centre.c_str());
     if (ImGui::BeginTable("neighbours", 4, ImGuiTableFlags_RowBg)) {
         ImGui::TableSetupColumn("point");
         ImGui::TableSetupColumn("predicted");
@@ -115,11 +116,11 @@ void inspector_panel(ViewerState& s) {
             ImGui::TableSetColumnIndex(0);
             ImGui::TextUnformatted(pt.where.c_str());
             ImGui::TableSetColumnIndex(1);
-            ImGui::TextUnformatted(pt.predicted.c_str());
+            ImGui::TextWrapped("%s", pt.predicted.c_str());
             ImGui::TableSetColumnIndex(2);
-            ImGui::TextUnformatted(pt.actual.c_str());
+            ImGui::TextWrapped("%s", pt.actual.c_str());
             ImGui::TableSetColumnIndex(3);
-            ImGui::TextUnformatted(pt.agrees() ? "agrees" : "DIFFERS");
+            ImGui::TextUnformatted(pt.verdict());
         }
         ImGui::EndTable();
     }
