@@ -22,6 +22,20 @@ APM_INLINE bool Box_Hit(__global const BvhNode* node, float3 o, float3 inv_d, fl
     return enter <= leave;
 }
 
+// At an inner node: pushes the far child and returns the child on the ray's near side
+// of the split (visited first). Shared by every traversal (also footprint.h).
+APM_INLINE int Bvh_Descend(__global const BvhNode* n, int node, const int* dir_neg,
+                           int* stack, int* sp) {
+    int axis = -n->count - 1;
+    int left = node + 1, right = n->offset;
+    if (dir_neg[axis]) {
+        stack[(*sp)++] = left;
+        return right;
+    }
+    stack[(*sp)++] = right;
+    return left;
+}
+
 // Closest hit in (ray.tmin, ray.tmax); `any_hit` returns at the first one (shadow rays).
 APM_INLINE Hit Bvh_Traverse(SceneRef s, const Ray* ray, bool any_hit) {
     Hit hit;
@@ -49,16 +63,7 @@ APM_INLINE Hit Bvh_Traverse(SceneRef s, const Ray* ray, bool any_hit) {
                     }
                 }
             } else {
-                int axis = -n->count - 1;
-                int left = node + 1, right = n->offset;
-                // Visit the child on the ray's near side of the split first.
-                if (dir_neg[axis]) {
-                    stack[sp++] = left;
-                    node = right;
-                } else {
-                    stack[sp++] = right;
-                    node = left;
-                }
+                node = Bvh_Descend(n, node, dir_neg, stack, &sp);
                 continue;
             }
         }

@@ -204,15 +204,7 @@ APM_INLINE Footprint Footprint_Closest(SceneRef s, const DRay* ray, const Offset
                 bool all = best < ray->tmax && Lanes_Max(f.t) < ray->tmax;
                 if (all) cut = fmax(best, Lanes_Max(f.t)) * (1.0f + APM_FOOTPRINT_PAD);
             } else {
-                int axis = -n->count - 1;
-                int left = node + 1, right = n->offset;
-                if (dir_neg[axis]) {
-                    stack[sp++] = left;
-                    node = right;
-                } else {
-                    stack[sp++] = right;
-                    node = left;
-                }
+                node = Bvh_Descend(n, node, dir_neg, stack, &sp);
                 continue;
             }
         }
@@ -278,15 +270,7 @@ APM_INLINE ShadowFootprint Footprint_Occluded(SceneRef s, DVec3 from, DVec3 to,
                 // Everything blocked: nothing left to disagree about.
                 if (r.occluded && r.mask == all) return r;
             } else {
-                int axis = -n->count - 1;
-                int left = node + 1, right = n->offset;
-                if (dir_neg[axis]) {
-                    stack[sp++] = left;
-                    node = right;
-                } else {
-                    stack[sp++] = right;
-                    node = left;
-                }
+                node = Bvh_Descend(n, node, dir_neg, stack, &sp);
                 continue;
             }
         }
