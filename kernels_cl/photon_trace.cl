@@ -59,7 +59,8 @@ APM_INLINE Emission Photon_Emit(__global const Light* light, EmitBatch b,
     }
     float3 n = F3(light->n);
     if (light->type == APM_LIGHT_AREA)
-        e.origin = F3(light->p0) + cell->pos_u * F3(light->e1) + cell->pos_v * F3(light->e2);
+        e.origin =
+            F3(light->p0) + cell->pos_u * F3(light->e1) + cell->pos_v * F3(light->e2);
     else
         e.origin = F3(light->p0);
     // Stratified direction: a jittered point of the cell's rectangle.
@@ -92,32 +93,81 @@ APM_INLINE Emission Photon_Emit(__global const Light* light, EmitBatch b,
     return e;
 }
 
+// A mirror or dielectric bounce of a photon arriving along *d at a surface with
+// normal *n facing it: the Fresnel choice by u, the new direction and tint; *n is
+// flipped to the far side on refraction. True if it refracted.
+APM_INLINE bool Photon_SpecularBounce(__global const Material* m, float3* d, float3* n,
+                                      bool front, float u, float3* power) {
+    if (m->type == APM_MAT_DIELECTRIC) {
+        float eta = front ? 1.0f / m->ior : m->ior;
+        if (u >= Fresnel_Dielectric(-dot(*d, *n), eta)) {
+            *d = Refract(*d, *n, eta);
+            *power *= F3(m->color0);
+            *n = -*n;  // continue on the far side
+            return true;
+        }
+        *d = Reflect(*d, *n);
+        return false;
+    }
+    *d = Reflect(*d, *n);
+    *power *= F3(m->color0);
+    return false;
+}
+
 // ---- Adaptive emission (ALGORITHM.md section 3) ----
-// With the seed PN = PL + VD, predicts the photon's classification (the objects along
-// its specular chain up to the first diffuse hit) at the neighbouring photons of the
-// cell's corners: the photons the grid would have emitted there. True if any differs.
-APM_INLINE bool Photon_CellDisagrees(SceneRef s, __global const Material* materials,
-                                     __global const Light* light, EmitBatch b,
-                                     __global const CausticTarget* targets,
-                                     const PhotonCell* cell, const Emission* e, int* rays) {
+// The predicted distance, on the receiving surface, between the photons the grid would
+// emit at neighbouring corners of the cell (the longest of the square's 4 sides): where
+// a caustic spreads its photons thinner than the gather can resolve, the cell is split
+// although every corner hits the same objects (the inside of a caustic, not its edge).
+APM_INLINE float Photon_PredictedSpacing(const PathPrediction* p, const Offsets* o) {
+    float8 x = Dual_PredictAt(p->hit.x.x, o), y = Dual_PredictAt(p->hit.x.y, o),
+           z = Dual_PredictAt(p->hit.x.z, o);
+    // Lane k minus lane k + 1 (mod 4): the sides 0-1, 1-2, 2-3, 3-0.
+    float4 sx = x.s0123 - x.s1230, sy = y.s0123 - y.s1230, sz = z.s0123 - z.s1230;
+    float4 d2 = sx * sx + sy * sy + sz * sz;
+    return sqrt(fmax(fmax(d2.x, d2.y), fmax(d2.z, d2.w)));
+}
+
+// With the seed PN = PL + VD at the cell's centre direction, predicts the
+// classification (the objects along the specular chain up to the first diffuse hit)
+// at the neighbouring photons of the cell's corners: the photons the grid would have
+// emitted there. APM_CELL_EDGE if any differs; else APM_CELL_SPREAD if they are
+// predicted to land further apart than b.spread_limit after a specular bounce; else 0
+// (the cell's photon is stored). The seed is the cell's centre, not the jittered
+// photon, so that whether a cell is refined does not depend on where its photon
+// landed: the stored photons stay an unbiased sample of the cells they stand for.
+APM_INLINE uint Photon_CellRefinement(SceneRef s, __global const Material* materials,
+                                      __global const Light* light, EmitBatch b,
+                                      __global const CausticTarget* targets,
+                                      const PhotonCell* cell, float3 origin, int* rays) {
+    float cos_max;
+    float3 centre =
+        Photon_Direction(light, b, targets, origin, cell->u0 + 0.5f * cell->du,
+                         cell->v0 + 0.5f * cell->dv, &cos_max);
     const float cu[4] = {0.0f, 1.0f, 1.0f, 0.0f}, cv[4] = {0.0f, 0.0f, 1.0f, 1.0f};
     float dx[4], dy[4], dz[4];
     for (int k = 0; k < 4; ++k) {
-        float cos_max;
-        float3 d = Photon_Direction(light, b, targets, e->origin, cell->u0 + cu[k] * cell->du,
-                                    cell->v0 + cv[k] * cell->dv, &cos_max);
-        float3 delta = d - e->dir;  // (PL + d) - PN
+        float3 d =
+            Photon_Direction(light, b, targets, origin, cell->u0 + cu[k] * cell->du,
+                             cell->v0 + cv[k] * cell->dv, &cos_max);
+        float3 delta = d - centre;  // (PL + d) - PN
         dx[k] = delta.x, dy[k] = delta.y, dz[k] = delta.z;
     }
     float8 z8 = (float8)(0.0f);
     Offsets o = Offsets_FromLanes((float8)(dx[0], dx[1], dx[2], dx[3], z8.s0123),
                                   (float8)(dy[0], dy[1], dy[2], dy[3], z8.s0123),
                                   (float8)(dz[0], dz[1], dz[2], dz[3], z8.s0123), 4);
-    DRay ray = DRay_Photon(e->origin, e->origin + e->dir, b.ray_epsilon);
-    // The transmitted branch at every dielectric: the one caustics come from.
-    PathPrediction p = Predict_Path(s, materials, ray, &o, APM_PATH_MAX, b.ray_epsilon, ~0u);
+    DRay ray = DRay_Photon(origin, origin + centre, b.ray_epsilon);
+    // The transmitted branch at every dielectric: the one caustics come from. (Not the
+    // photon's own Fresnel choice: a decision that depends on it would bias the map.)
+    PathPrediction p =
+        Predict_Path(s, materials, ray, &o, APM_PATH_MAX, b.ray_epsilon, ~0u);
     *rays += p.length;
-    return p.disagree != 0u;
+    if (p.disagree != 0u) return APM_CELL_EDGE;
+    bool sparse = b.spread_limit > 0.0f && p.length > 1 && p.hit.prim >= 0 &&
+                  !Material_IsSpecular(materials[s.prims[p.hit.prim].material].type) &&
+                  Photon_PredictedSpacing(&p, &o) > b.spread_limit;
+    return sparse ? APM_CELL_SPREAD : 0u;
 }
 
 APM_INLINE void Photon_Store(__global Photon* photons, __global ulong* keys,
@@ -155,13 +205,15 @@ __kernel void Photon_Trace(__global const BvhNode* nodes, __global const Prim* p
     Emission e = Photon_Emit(lights + b.light, b, targets, &cell, &rng);
     if (!e.valid) return;
     SceneRef s = {nodes, prims};
-    // A refined cell's descendants lie on an edge (the viewer's edge-photon overlay).
-    uint edge = cell.depth > 0 ? APM_PHOTON_EDGE : 0u;
+    // Descendants of a cell that straddled an edge: the viewer's edge-photon overlay.
+    uint edge = (cell.flags & APM_CELL_EDGE) ? APM_PHOTON_EDGE : 0u;
     int predicted_rays = 0;
     if (b.refine) {
-        if (Photon_CellDisagrees(s, materials, lights + b.light, b, targets, &cell, &e,
-                                 &predicted_rays)) {
+        uint why = Photon_CellRefinement(s, materials, lights + b.light, b, targets,
+                                         &cell, e.origin, &predicted_rays);
+        if (why != 0u) {
             // Not stored: its s x s children replace it in the next launch.
+            cell.flags |= why;
             int q = atomic_inc(counter + 2);
             if (q < b.queue_capacity) queue[q] = cell;
             atomic_add(counter + 1, predicted_rays);
@@ -188,20 +240,8 @@ __kernel void Photon_Trace(__global const BvhNode* nodes, __global const Prim* p
         bool front = dot(ng, ray.d) < 0.0f;
         float3 n = front ? ng : -ng;  // faces the incoming photon
         float u = Rng_Next(&rng);
-        if (m->type == APM_MAT_MIRROR) {
-            ray.d = Reflect(ray.d, n);
-            power *= F3(m->color0);
-            specular_before = true;
-        } else if (m->type == APM_MAT_DIELECTRIC) {
-            float eta = front ? 1.0f / m->ior : m->ior;
-            float fr = Fresnel_Dielectric(-dot(ray.d, n), eta);
-            if (u < fr) {
-                ray.d = Reflect(ray.d, n);
-            } else {
-                ray.d = Refract(ray.d, n, eta);
-                power *= F3(m->color0);
-                n = -n;  // continue on the far side
-            }
+        if (Material_IsSpecular(m->type)) {
+            Photon_SpecularBounce(m, &ray.d, &n, front, u, &power);
             specular_before = true;
         } else {
             // ---- Diffuse or Phong: store, then Russian roulette ----
@@ -227,7 +267,8 @@ __kernel void Photon_Trace(__global const BvhNode* nodes, __global const Prim* p
                 ray.d = Sample_CosineHemisphere(n, Rng_Next(&rng), Rng_Next(&rng));
                 power *= kd / p_d;
             } else if (u < p_d + p_s) {
-                // Phong lobe sampling (pdf (e+1)/(2 pi) cos^e): weight ks (e+2)/(e+1) cos_i.
+                // Phong lobe sampling (pdf (e+1)/(2 pi) cos^e): weight ks (e+2)/(e+1)
+                // cos_i.
                 float3 r = Reflect(ray.d, n);
                 float cos_a = pow(Rng_Next(&rng), 1.0f / (m->exponent + 1.0f));
                 float3 t, bt;

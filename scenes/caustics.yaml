@@ -22,4 +22,7 @@ lights:
   - {type: point, position: [0, 3.2, 0], intensity: 20}
 
 photons: {caustic: 20000, global: 20000, k: 50, max_radius: 0.05}
+# Beyond the paper: the halo around the focus, where the ball spreads its photons thin,
+# is refined too (cells whose photons land over half a gather radius apart).
+adaptive: {caustic_spread: 0.5}
 sampling: {light_samples: 4, aa: 2}

@@ -157,10 +157,11 @@ double caustic_relative_mse(const Frame& a, const Frame& r) {
 // adaptive caustic map at a coarse budget against a dense conventional reference, next
 // to conventional maps with the coarse budget and with the same number of photons
 // emitted (refinements included). Only the photon stage differs (AA and light stages
-// off). Measured here: adaptive and conventional-at-equal-emission are within noise of
-// each other (refinement happens at the sphere's silhouette, not inside the focus), so
-// the test asserts that adaptive is no worse than conventional at its coarse budget and
-// at equal emission, within 15 %, and prints the figures.
+// off), and every render uses the same seed, so the eye and shading samples are common
+// to all of them and the differences are the photon maps'. Splitting at edges alone
+// leaves the adaptive map level with the conventional one (the edges are the ball's
+// silhouette; the halo inside is what the gather resolves badly), so the claim is
+// tested with the spread refinement on (adaptive.caustic_spread, the scene's 0.5).
 TEST(AdaptivePhotons, CausticImageAgainstDenseReference) {
     const std::string path = "scenes/caustics.yaml";
     std::vector<Override> base = {{"photons.global", "0"},  {"adaptive.global", "0"},
@@ -173,23 +174,73 @@ TEST(AdaptivePhotons, CausticImageAgainstDenseReference) {
         return render(scene, cl);
     };
     RenderResult ref = run({{"mode", "conventional"}, {"photons.caustic", "300000"}});
-    RenderResult ad = run({{"mode", "adaptive"}, {"adaptive.caustic", "3000"}});
-    long long emitted = ad.stats["photons"]["caustic"]["emitted"].get<long long>();
-    RenderResult same = run({{"mode", "conventional"},
-                             {"photons.caustic", std::to_string(emitted)},
-                             {"seed", "2"}});
-    RenderResult coarse =
-        run({{"mode", "conventional"}, {"photons.caustic", "3000"}, {"seed", "3"}});
+    auto adaptive = [&](const char* spread) {
+        return run({{"mode", "adaptive"},
+                    {"adaptive.caustic", "3000"},
+                    {"adaptive.caustic_spread", spread}});
+    };
+    auto conventional = [&](long long n) {
+        return run({{"mode", "conventional"}, {"photons.caustic", std::to_string(n)}});
+    };
+    auto emitted = [](const RenderResult& r) {
+        return r.stats["photons"]["caustic"]["emitted"].get<long long>();
+    };
+    RenderResult ad = adaptive("0.5");
+    RenderResult edges_only = adaptive("0");
+    RenderResult same = conventional(emitted(ad));
+    RenderResult coarse = conventional(3000);
     double e_ad = caustic_relative_mse(ad.frame, ref.frame);
     double e_same = caustic_relative_mse(same.frame, ref.frame);
     double e_coarse = caustic_relative_mse(coarse.frame, ref.frame);
+    double e_edges = caustic_relative_mse(edges_only.frame, ref.frame);
     std::printf(
-        "caustic relMSE vs reference: adaptive (3000 coarse, %lld emitted) %.5f, "
-        "conventional same emitted %.5f, conventional 3000 %.5f\n",
-        emitted, e_ad, e_same, e_coarse);
-    EXPECT_GT(emitted, 3000);
-    EXPECT_LT(e_ad, 1.15 * e_coarse);
-    EXPECT_LT(e_ad, 1.15 * e_same);
+        "caustic relMSE vs reference: adaptive (3000 coarse, %lld emitted, %lld cells "
+        "refined for spread) %.5f; conventional same emitted %.5f; conventional 3000 "
+        "%.5f; adaptive edges only (%lld emitted) %.5f\n",
+        emitted(ad),
+        ad.stats["photons"]["caustic"]["refined_for_spread"].get<long long>(), e_ad,
+        e_same, e_coarse, emitted(edges_only), e_edges);
+    EXPECT_GT(emitted(ad), 3000);
+    EXPECT_GT(ad.stats["photons"]["caustic"]["refined_for_spread"].get<long long>(), 0);
+    EXPECT_EQ(edges_only.stats["photons"]["caustic"]["refined_for_spread"], 0);
+    // Measured: 0.00046 against 0.00106 at equal emission (0.00078-0.00149 over
+    // coarse budgets of 2,800-3,200) and 0.00984 at 3,000.
+    EXPECT_LT(e_ad, 0.8 * e_same);
+    EXPECT_LT(e_ad, 0.5 * e_coarse);
+}
+
+// The spread refinement moves photons, not power: the caustic power stored per unit of
+// light power agrees with a dense conventional map within Monte Carlo error.
+TEST(AdaptivePhotons, SpreadRefinementKeepsTheCausticPower) {
+    auto total = [](const std::vector<abi::Photon>& ps) {
+        double s = 0, s2 = 0;
+        for (const auto& p : ps) {
+            double w = luminance(Vec3(p.power.x, p.power.y, p.power.z));
+            s += w;
+            s2 += w * w;
+        }
+        return std::make_pair(s, s2);
+    };
+    std::vector<Override> base = {{"photons.global", "0"}, {"adaptive.global", "0"}};
+    auto with = [&](std::vector<Override> extra) {
+        extra.insert(extra.begin(), base.begin(), base.end());
+        return load_scene("scenes/caustics.yaml", extra);
+    };
+    PhotonTraceResult a = trace(with({{"mode", "adaptive"},
+                                      {"adaptive.caustic", "3000"},
+                                      {"adaptive.caustic_spread", "0.5"}}));
+    PhotonTraceResult c =
+        trace(with({{"mode", "conventional"}, {"photons.caustic", "100000"}}));
+    auto [sa, sa2] = total(a.caustic);
+    auto [sc, sc2] = total(c.caustic);
+    double sigma = std::sqrt(sa2 + sc2);
+    std::printf(
+        "caustic power: adaptive %.4f (%zu photons, %lld refined for spread), "
+        "conventional %.4f (%zu), sigma %.4f\n",
+        sa, a.caustic.size(), a.caustic_stats.refined_for_spread, sc, c.caustic.size(),
+        sigma);
+    ASSERT_GT(a.caustic_stats.refined_for_spread, 100);
+    EXPECT_NEAR(sa, sc, 5 * sigma);
 }
 
 }  // namespace

@@ -136,7 +136,8 @@ TEST(SceneDefaults, SettingsJsonHoldsEveryEffectiveSetting) {
                      "min_throughput": 0.01},
         "adaptive": {"photons": true, "light": true, "aa": true, "order": 1,
                      "caustic": 5000, "global": 100000, "split": 2, "max_depth": 3,
-                     "aa_midpoints": false, "highlight_threshold": 0.1},
+                     "caustic_spread": 0, "aa_midpoints": false,
+                     "highlight_threshold": 0.1},
         "output": {"exposure": 0},
         "mode": "adaptive",
         "seed": 1})");

@@ -41,6 +41,7 @@ EmissionSettings emission_for(const Scene& scene) {
     es.max_bounces = scene.photons.max_bounces;
     es.split = scene.adaptive.split;
     es.max_depth = scene.adaptive.max_depth;
+    es.caustic_spread_limit = scene.adaptive.caustic_spread * scene.photons.max_radius;
     return es;
 }
 
@@ -135,12 +136,15 @@ void PhotonTracer::run_batch(abi::EmitBatch b, int grid_x, int grid_y,
         for (int x = 0; x < grid_x; ++x)
             cells.push_back({float(x) / float(grid_x), float(y) / float(grid_y),
                              1.0f / float(grid_x), 1.0f / float(grid_y), -1.0f, -1.0f,
-                             next_path_++, 0});
+                             next_path_++, 0, 0u});
     for (int depth = 0; !cells.empty(); ++depth) {
         b.refine = es.refine && depth < es.max_depth ? 1 : 0;
         std::vector<abi::PhotonCell> queued = launch(b, cells, targets, out, stats);
         stats.refined_cells += static_cast<long long>(queued.size());
-        for (const auto& c : queued) refined.push_back({b.light, b.map, c});
+        for (const auto& c : queued) {
+            refined.push_back({b.light, b.map, c});
+            stats.refined_for_spread += (c.flags & APM_CELL_SPREAD) != 0;
+        }
         // ---- Split each queued cell into split x split children ----
         cells.clear();
         const int s = es.split;
@@ -154,6 +158,8 @@ void PhotonTracer::run_batch(abi::EmitBatch b, int grid_x, int grid_y,
                     c.v0 = parent.v0 + float(j) * c.dv;
                     c.path = next_path_++;
                     c.depth = parent.depth + 1;
+                    c.flags =
+                        parent.flags & ~APM_CELL_SPREAD;  // the edge bit is inherited
                     cells.push_back(c);
                 }
             }
@@ -226,6 +232,7 @@ PhotonTraceResult PhotonTracer::trace(const EmissionSettings& settings, uint32_t
                 b.max_bounces = settings.max_bounces;
                 b.num_targets = static_cast<int>(targets.size());
                 b.ray_epsilon = ray_epsilon_;
+                b.spread_limit = settings.caustic_spread_limit;
                 run_batch(b, gx, gy, settings, tbuf, result.caustic, result.caustic_stats,
                           result.refined);
             }

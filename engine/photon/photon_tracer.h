@@ -13,11 +13,12 @@
 namespace apm {
 
 struct MapStats {
-    long long emitted = 0;        // photon paths started
-    long long stored = 0;         // photons stored in the map
-    long long refined_cells = 0;  // adaptive subdivisions (0 in conventional mode)
-    Vec3 emitted_power;           // sum of emitted photon powers, W (global map: exact)
-    long long rays = 0;           // rays traced for this map
+    long long emitted = 0;             // photon paths started
+    long long stored = 0;              // photons stored in the map
+    long long refined_cells = 0;       // adaptive subdivisions (0 in conventional mode)
+    long long refined_for_spread = 0;  // of those, for the caustic spread limit alone
+    Vec3 emitted_power;  // sum of emitted photon powers, W (global map: exact)
+    long long rays = 0;  // rays traced for this map
 };
 
 // A cell that was refined: which light and map it belonged to, and the cell.
@@ -48,6 +49,9 @@ struct EmissionSettings {
     bool refine = false;
     int split = 2;      // a refined cell becomes split x split children
     int max_depth = 0;  // deepest subdivision level
+    // Caustic cells whose photons are predicted to land further apart than this on the
+    // receiver are refined too (scene units; 0: only disagreeing cells).
+    float caustic_spread_limit = 0;
 };
 
 // The emission a scene asks for: adaptive mode with adaptive.photons uses the coarse

@@ -201,7 +201,8 @@ RenderResult render(const Scene& scene, ClContext& cl, const RenderOptions& opti
     auto map_json = [](const MapStats& m) {
         return nlohmann::json{{"emitted", m.emitted},
                               {"stored", m.stored},
-                              {"refined_cells", m.refined_cells}};
+                              {"refined_cells", m.refined_cells},
+                              {"refined_for_spread", m.refined_for_spread}};
     };
     nlohmann::json& st = result.stats;
     st["mode"] = to_string(scene.mode);

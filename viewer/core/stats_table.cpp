@@ -31,6 +31,8 @@ const std::vector<StatsRow>& stats_rows() {
         {"Photons", "caustic emitted", "photons.caustic.emitted", K::Count},
         {"Photons", "caustic stored", "photons.caustic.stored", K::Count},
         {"Photons", "caustic refined cells", "photons.caustic.refined_cells", K::Count},
+        {"Photons", "  of which for spread", "photons.caustic.refined_for_spread",
+         K::Count},
         {"Photons", "global emitted", "photons.global.emitted", K::Count},
         {"Photons", "global stored", "photons.global.stored", K::Count},
         {"Photons", "global refined cells", "photons.global.refined_cells", K::Count},

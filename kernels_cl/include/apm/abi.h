@@ -128,7 +128,10 @@ typedef struct EmitBatch {
     float power_scale;   // global: pi A (area) or 4 pi (point), times the cell's measure
     int queue_capacity;  // refinement queue capacity
     int max_depth;       // cells at this depth are never refined
-    int pad0, pad1;
+    // Caustic map: a cell is refined too when its neighbouring photons are predicted to
+    // land further apart than this on the receiving surface (scene units; 0: off).
+    float spread_limit;
+    int pad0;
 } EmitBatch;
 
 // One emission cell: a rectangle of the direction domain and the point on the light
@@ -140,7 +143,11 @@ typedef struct PhotonCell {
     float pos_u, pos_v;  // emission point on the light in [0,1)^2; < 0: draw one
     uint path;           // unique id: random stream and deterministic order
     int depth;           // subdivision level (0: coarse)
+    uint flags;          // APM_CELL_*
 } PhotonCell;
+
+#define APM_CELL_EDGE 1u    // this cell or an ancestor straddled an edge
+#define APM_CELL_SPREAD 2u  // on a queued cell: refined for its photons' spread only
 
 // A caustic target: a bounding sphere of one specular object.
 typedef struct CausticTarget {
