@@ -128,6 +128,27 @@ APM_INLINE float Photon_PredictedSpacing(const PathPrediction* p, const Offsets*
     return sqrt(fmax(fmax(d2.x, d2.y), fmax(d2.z, d2.w)));
 }
 
+// Does the map from emission direction to hit point fold inside the cell, the edge of a
+// focused caustic (a caustic curve)? There the Jacobian determinant on the receiving
+// surface changes sign, while every corner still hits the same objects. The Jacobian at
+// the corners needs the Hessian: at order 1 it is constant and nothing folds.
+APM_INLINE bool Photon_PredictedFold(const PathPrediction* p, const float3 corner[4]) {
+    float3 a = corner[1] - corner[0], c = corner[3] - corner[0];  // the cell's sides
+    float3 n = DVec3_Value(p->hit.n);
+    float det[5];
+    for (int k = 0; k < 5; ++k) {
+        float3 d = k < 4 ? corner[k] : (float3)(0.0f);
+        float3 gx = Dual_GradAt(p->hit.x.x, d), gy = Dual_GradAt(p->hit.x.y, d),
+               gz = Dual_GradAt(p->hit.x.z, d);
+        float3 xa = (float3)(dot(gx, a), dot(gy, a), dot(gz, a));
+        float3 xc = (float3)(dot(gx, c), dot(gy, c), dot(gz, c));
+        det[k] = dot(n, cross(xa, xc));
+    }
+    bool fold = false;
+    for (int k = 0; k < 4; ++k) fold |= (det[k] > 0.0f) != (det[4] > 0.0f);
+    return fold;
+}
+
 // With the seed PN = PL + VD at the cell's centre direction, predicts the
 // classification (the objects along the specular chain up to the first diffuse hit)
 // at the neighbouring photons of the cell's corners: the photons the grid would have
@@ -145,18 +166,17 @@ APM_INLINE uint Photon_CellRefinement(SceneRef s, __global const Material* mater
         Photon_Direction(light, b, targets, origin, cell->u0 + 0.5f * cell->du,
                          cell->v0 + 0.5f * cell->dv, &cos_max);
     const float cu[4] = {0.0f, 1.0f, 1.0f, 0.0f}, cv[4] = {0.0f, 0.0f, 1.0f, 1.0f};
-    float dx[4], dy[4], dz[4];
-    for (int k = 0; k < 4; ++k) {
-        float3 d =
+    float3 corner[4];  // (PL + d) - PN
+    for (int k = 0; k < 4; ++k)
+        corner[k] =
             Photon_Direction(light, b, targets, origin, cell->u0 + cu[k] * cell->du,
-                             cell->v0 + cv[k] * cell->dv, &cos_max);
-        float3 delta = d - centre;  // (PL + d) - PN
-        dx[k] = delta.x, dy[k] = delta.y, dz[k] = delta.z;
-    }
-    float8 z8 = (float8)(0.0f);
-    Offsets o = Offsets_FromLanes((float8)(dx[0], dx[1], dx[2], dx[3], z8.s0123),
-                                  (float8)(dy[0], dy[1], dy[2], dy[3], z8.s0123),
-                                  (float8)(dz[0], dz[1], dz[2], dz[3], z8.s0123), 4);
+                             cell->v0 + cv[k] * cell->dv, &cos_max) -
+            centre;
+    float4 z4 = (float4)(0.0f);
+    Offsets o = Offsets_FromLanes(
+        (float8)(corner[0].x, corner[1].x, corner[2].x, corner[3].x, z4),
+        (float8)(corner[0].y, corner[1].y, corner[2].y, corner[3].y, z4),
+        (float8)(corner[0].z, corner[1].z, corner[2].z, corner[3].z, z4), 4);
     DRay ray = DRay_Photon(origin, origin + centre, b.ray_epsilon);
     // The transmitted branch at every dielectric: the one caustics come from. (Not the
     // photon's own Fresnel choice: a decision that depends on it would bias the map.)
@@ -164,9 +184,14 @@ APM_INLINE uint Photon_CellRefinement(SceneRef s, __global const Material* mater
         Predict_Path(s, materials, ray, &o, APM_PATH_MAX, b.ray_epsilon, ~0u);
     *rays += p.length;
     if (p.disagree != 0u) return APM_CELL_EDGE;
-    bool sparse = b.spread_limit > 0.0f && p.length > 1 && p.hit.prim >= 0 &&
-                  !Material_IsSpecular(materials[s.prims[p.hit.prim].material].type) &&
-                  Photon_PredictedSpacing(&p, &o) > b.spread_limit;
+    // The rest concerns caustic photons: ones that reach a diffuse surface after a
+    // specular bounce.
+    if (b.map != APM_MAP_CAUSTIC || p.length < 2 || p.hit.prim < 0 ||
+        Material_IsSpecular(materials[s.prims[p.hit.prim].material].type))
+        return 0u;
+    if (Photon_PredictedFold(&p, corner)) return APM_CELL_EDGE;
+    bool sparse =
+        b.spread_limit > 0.0f && Photon_PredictedSpacing(&p, &o) > b.spread_limit;
     return sparse ? APM_CELL_SPREAD : 0u;
 }
 

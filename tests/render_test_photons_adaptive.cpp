@@ -90,6 +90,113 @@ TEST(AdaptivePhotons, RefinedCellsAreTheCellsThatStraddleEdgesSecondOrder) {
     check_edges(2);
 }
 
+// Float64 refraction (Snell), written independently of the kernels: d unit, n facing
+// against d, eta = n_from / n_to. False at total internal reflection.
+bool refract64(V d, V n, double eta, V& t) {
+    double ci = -dot(n, d), k = 1 - eta * eta * (1 - ci * ci);
+    if (k < 0) return false;
+    t = add(mul(d, eta), mul(n, eta * ci - std::sqrt(k)));
+    return true;
+}
+
+// The edge of a focused caustic is a fold of the map from emission direction to floor
+// point, where its Jacobian changes sign: the caustic ring of a ball lens, and the
+// point where the rays cross its axis. The classification does not change there, so
+// only the fold prediction (order 2: the Jacobian at the corners from the Hessian) can
+// refine those cells. The ball of scenes/caustics.yaml, 0.2 lower, so that the floor
+// lies between the marginal and the paraxial focus and cuts the caustic surface.
+// Truth in float64: the ball is symmetric about the light's axis, so the floor point of
+// direction (s1, s2) of the cone is a signed radius rho(s1) along phi = 2 pi s2, and the
+// Jacobian's sign is that of rho * rho'; a grid row of cells folds where rho or rho'
+// changes sign inside it.
+const char* kLens = R"(
+materials: {floor: {type: diffuse, albedo: 0.7}, glass: {type: dielectric, ior: 1.5}}
+shapes:
+  - {type: quad, corner: [-3, 0, -3], edge1: [0, 0, 6], edge2: [6, 0, 0], material: floor}
+  - {type: sphere, center: [0, 1.0, 0], radius: 0.5, material: glass}
+lights:
+  - {type: point, position: [0, 3.0, 0], intensity: 20}
+adaptive: {order: 2, caustic: 3000, global: 0, max_depth: 1}
+mode: adaptive
+)";
+
+TEST(AdaptivePhotons, CausticFoldsAreRefinedAtSecondOrder) {
+    Scene scene = load_scene_from_string(kLens, "lens.yaml");
+    PhotonTraceResult r = trace(scene);
+    const Sphere& ball = scene.spheres.at(0);
+    const V light = v(scene.point_lights.at(0).position), c = v(ball.center);
+    const double radius = ball.radius, ior = scene.materials.at(1).ior;
+    const double d2 = dot(sub(c, light), sub(c, light));
+    const double cos_max = std::sqrt(1 - radius * radius / d2);
+    // The cone axis is -y here; Onb_Build(-y) gives t = +x, so phi = 0 is +x.
+    ASSERT_NEAR(light[0] - c[0], 0, 1e-9);
+    ASSERT_NEAR(light[2] - c[2], 0, 1e-9);
+    auto rho = [&](double s1) -> double {
+        double cos_t = 1 - s1 * (1 - cos_max), sin_t = std::sqrt(1 - cos_t * cos_t);
+        V d = {sin_t, -cos_t, 0};
+        V o = light;
+        for (int pass = 0; pass < 2; ++pass) {  // into the ball, then out of it
+            V oc = sub(o, c);
+            double b = dot(oc, d), cc = dot(oc, oc) - radius * radius;
+            double disc = b * b - cc;
+            if (disc < 0) return NAN;
+            double t = pass == 0 ? -b - std::sqrt(disc) : -b + std::sqrt(disc);
+            o = add(o, mul(d, t));
+            V n = norm(sub(o, c));
+            if (pass == 1) n = mul(n, -1);
+            if (!refract64(d, n, pass == 0 ? 1 / ior : ior, d)) return NAN;
+        }
+        if (d[1] >= 0) return NAN;
+        return o[0] - d[0] * o[1] / d[1];  // the floor is y = 0
+    };
+    int gx, gy;
+    stratify(3000, gx, gy);
+    const int sub_samples = 64;
+    std::vector<bool> fold_row(gx, false);
+    for (int cx = 0; cx < gx; ++cx) {
+        double prev_r = NAN, prev_dr = NAN;
+        for (int k = 0; k <= sub_samples; ++k) {
+            double s1 = (cx + double(k) / sub_samples) / gx, h = 1e-7;
+            double r0 = rho(std::clamp(s1, h, 1 - h));
+            double dr =
+                rho(std::clamp(s1, h, 1 - h) + h) - rho(std::clamp(s1, h, 1 - h) - h);
+            if (std::isnan(r0) || std::isnan(dr)) continue;
+            if (!std::isnan(prev_r) &&
+                ((r0 > 0) != (prev_r > 0) || (dr > 0) != (prev_dr > 0)))
+                fold_row[cx] = true;
+            prev_r = r0, prev_dr = dr;
+        }
+    }
+    std::vector<int> refined_row(gx, 0);
+    for (const auto& rc : r.refined)
+        if (rc.map == APM_MAP_CAUSTIC && rc.cell.depth == 0)
+            ++refined_row[int(std::lround(rc.cell.u0 * gx))];
+    int true_cells = 0, found = 0, refined = 0, near_fold = 0;
+    for (int cx = 0; cx < gx; ++cx) {
+        bool near = fold_row[cx] || (cx > 0 && fold_row[cx - 1]) ||
+                    (cx + 1 < gx && fold_row[cx + 1]);
+        true_cells += fold_row[cx] ? gy : 0;
+        found += fold_row[cx] ? refined_row[cx] : 0;
+        refined += refined_row[cx];
+        near_fold += near ? refined_row[cx] : 0;
+        if (fold_row[cx] || refined_row[cx])
+            std::printf("row %d (s1 %.3f-%.3f): fold %d, refined %d of %d\n", cx,
+                        double(cx) / gx, double(cx + 1) / gx, int(fold_row[cx]),
+                        refined_row[cx], gy);
+    }
+    double recall = double(found) / true_cells, precision = double(near_fold) / refined;
+    std::printf(
+        "fold rows: %d cells, %d refined (recall %.3f); %d refined in all, %.3f of "
+        "them in or next to a fold row\n",
+        true_cells, found, recall, refined, precision);
+    // Measured: both fold rows refined whole (recall 1.000); the one false alarm is the
+    // outermost row, where the cone grazes the ball and the Hessian's extrapolation to
+    // the tangent corner predicts a sign change that is not there (precision 0.667).
+    ASSERT_GT(true_cells, 0);
+    EXPECT_GT(recall, 0.9);
+    EXPECT_GT(precision, 0.5);
+}
+
 // First-hit power per surface orientation (the stored normal's dominant axis and sign,
 // spheres apart), adaptive vs conventional: both are unbiased estimates of the same
 // flux, so they agree within their Monte Carlo error.

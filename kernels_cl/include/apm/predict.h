@@ -108,6 +108,17 @@ APM_INLINE float Dual_Predict(Dual a, float3 d) {
     return p;
 }
 
+// The gradient at offset d: grad f + H d at order 2; grad f at order 1.
+APM_INLINE float3 Dual_GradAt(Dual a, float3 d) {
+    float3 g = a.s123;
+#if APM_DUAL_HESSIAN
+    g += (float3)(a.s4 * d.x + a.s7 * d.y + a.s8 * d.z,
+                  a.s7 * d.x + a.s5 * d.y + a.s9 * d.z,
+                  a.s8 * d.x + a.s9 * d.y + a.s6 * d.z);
+#endif
+    return g;
+}
+
 // The same at every offset (lane k: offset k).
 APM_INLINE float8 Dual_PredictAt1(Dual a, const Offsets* o) {
     return a.s0 + a.s1 * o->x + a.s2 * o->y + a.s3 * o->z;
