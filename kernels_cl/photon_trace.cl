@@ -152,11 +152,12 @@ APM_INLINE bool Photon_PredictedFold(const PathPrediction* p, const float3 corne
 // With the seed PN = PL + VD at the cell's centre direction, predicts the
 // classification (the objects along the specular chain up to the first diffuse hit)
 // at the neighbouring photons of the cell's corners: the photons the grid would have
-// emitted there. APM_CELL_EDGE if any differs; else APM_CELL_SPREAD if they are
-// predicted to land further apart than b.spread_limit after a specular bounce; else 0
-// (the cell's photon is stored). The seed is the cell's centre, not the jittered
-// photon, so that whether a cell is refined does not depend on where its photon
-// landed: the stored photons stay an unbiased sample of the cells they stand for.
+// emitted there. Returns APM_CELL_EDGE if any differs or, for a caustic photon, if the
+// map to the receiver folds inside the cell; else APM_CELL_SPREAD if the caustic
+// photons are predicted to land further apart than b.spread_limit; else 0 (the cell's
+// photon is stored). The seed is the cell's centre, not the jittered photon, so that
+// whether a cell is refined does not depend on where its photon landed: the stored
+// photons stay an unbiased sample of the cells they stand for.
 APM_INLINE uint Photon_CellRefinement(SceneRef s, __global const Material* materials,
                                       __global const Light* light, EmitBatch b,
                                       __global const CausticTarget* targets,
