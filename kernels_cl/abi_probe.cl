@@ -2,9 +2,11 @@
 // so that a test can compare them with the host's (tests/render_test_abi.cpp).
 #include "apm/abi.h"
 
-#define APM_PROBE_STRUCTS(X)                                                              \
-    X(Float3) X(Material) X(Prim) X(BvhNode) X(Light) X(Camera) X(Photon) X(EmitBatch)    \
+// clang-format off
+#define APM_PROBE_STRUCTS(X)                                                          \
+    X(Float3) X(Material) X(Prim) X(BvhNode) X(Light) X(Camera) X(Photon) X(EmitBatch) \
     X(CausticTarget) X(EyeParams) X(HitRecord) X(PhotonCell)
+// clang-format on
 
 __kernel void Abi_Probe(__global int* out) {
     int i = 0;

@@ -40,8 +40,8 @@ __kernel void Eye_Classify(__global const BvhNode* nodes, __global const Prim* p
     uint disagree = 0u;
     for (uint branches = 0; branches < (1u << APM_AA_BRANCH_DEPTH) && !disagree;
          ++branches) {
-        PathPrediction p =
-            Predict_Path(s, materials, ray, &o, hops, params.ray_epsilon, deep | branches);
+        PathPrediction p = Predict_Path(s, materials, ray, &o, hops, params.ray_epsilon,
+                                        deep | branches);
         disagree = p.disagree;
         if (p.length <= 1) break;  // no specular hit: every pattern is the same path
     }
@@ -56,9 +56,9 @@ __kernel void Eye_Classify(__global const BvhNode* nodes, __global const Prim* p
 // 1 + 2 * APM_MAX_OFFSETS ints: centre, predicted[8], actual[8] (-1: a miss,
 // -2: the neighbour's path ended before this hop).
 __kernel void Eye_Inspect(__global const BvhNode* nodes, __global const Prim* prims,
-                          __global const Material* materials, __global const Camera* camera,
-                          EyeParams params, int pixel, uint refract_bits,
-                          __global int* out) {
+                          __global const Material* materials,
+                          __global const Camera* camera, EyeParams params, int pixel,
+                          uint refract_bits, __global int* out) {
     if (get_global_id(0) != 0) return;
     const int stride = 1 + 2 * APM_MAX_OFFSETS;
     float x = (float)(pixel % camera->width) + 0.5f;

@@ -95,8 +95,8 @@ APM_INLINE Emission Photon_Emit(__global const Light* light, EmitBatch b,
 
 // A mirror or dielectric bounce of a photon arriving along *d at a surface with
 // normal *n facing it: the Fresnel choice by u, the new direction and tint; *n is
-// flipped to the far side on refraction. True if it refracted.
-APM_INLINE bool Photon_SpecularBounce(__global const Material* m, float3* d, float3* n,
+// flipped to the far side on refraction.
+APM_INLINE void Photon_SpecularBounce(__global const Material* m, float3* d, float3* n,
                                       bool front, float u, float3* power) {
     if (m->type == APM_MAT_DIELECTRIC) {
         float eta = front ? 1.0f / m->ior : m->ior;
@@ -104,14 +104,13 @@ APM_INLINE bool Photon_SpecularBounce(__global const Material* m, float3* d, flo
             *d = Refract(*d, *n, eta);
             *power *= F3(m->color0);
             *n = -*n;  // continue on the far side
-            return true;
+        } else {
+            *d = Reflect(*d, *n);
         }
-        *d = Reflect(*d, *n);
-        return false;
+        return;
     }
     *d = Reflect(*d, *n);
     *power *= F3(m->color0);
-    return false;
 }
 
 // ---- Adaptive emission (ALGORITHM.md section 3) ----
@@ -293,8 +292,7 @@ __kernel void Photon_Trace(__global const BvhNode* nodes, __global const Prim* p
                 ray.d = Sample_CosineHemisphere(n, Rng_Next(&rng), Rng_Next(&rng));
                 power *= kd / p_d;
             } else if (u < p_d + p_s) {
-                // Phong lobe sampling (pdf (e+1)/(2 pi) cos^e): weight ks (e+2)/(e+1)
-                // cos_i.
+                // Phong lobe, pdf (e+1)/(2 pi) cos^e: weight ks (e+2)/(e+1) cos_i.
                 float3 r = Reflect(ray.d, n);
                 float cos_a = pow(Rng_Next(&rng), 1.0f / (m->exponent + 1.0f));
                 float3 t, bt;

@@ -27,8 +27,8 @@ APM_INLINE float3 Light_Direct(SceneRef s, __global const Light* light,
     int lx = params.light_samples_x, ly = params.light_samples_y;
     if (params.adaptive_light) {
         // ---- The three tests at the light's centre, predicted at its 8 points ----
-        LightPrediction lp = Predict_AreaLight(s, light, m, x, n, wo,
-                                               params.highlight_threshold, 0.0f);
+        LightPrediction lp =
+            Predict_AreaLight(s, light, m, x, n, wo, params.highlight_threshold, 0.0f);
         ++*rays;
         *decision |= (lp.shade_diff ? APM_DECIDE_SHADE : 0) |
                      (lp.shadow_diff ? APM_DECIDE_SHADOW : 0) |
@@ -76,9 +76,9 @@ APM_INLINE float3 Light_Direct(SceneRef s, __global const Light* light,
 __kernel void Shade_Direct(__global const BvhNode* nodes, __global const Prim* prims,
                            __global const Material* materials,
                            __global const Light* lights, EyeParams params,
-                           __global const HitRecord* hits,
-                           __global const int* hit_counts, __global float* direct,
-                           __global int* decisions, __global volatile int* rays) {
+                           __global const HitRecord* hits, __global const int* hit_counts,
+                           __global float* direct, __global int* decisions,
+                           __global volatile int* rays) {
     int slot = get_global_id(0);
     if (slot >= params.num_samples * params.max_hits) return;
     int sample = slot / params.max_hits;

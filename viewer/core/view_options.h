@@ -22,10 +22,10 @@ struct PixelPos {
 };
 
 struct ViewerOptions {
-    std::string exr;       // render A
-    std::string compare;   // render B
-    std::string scene;     // for re-renders; default: the stats' scene.path
-    std::string overlays;  // "aa,shadow,photons", "all" or "none"
+    std::string exr;               // render A
+    std::string compare;           // render B
+    std::string scene;             // for re-renders; default: the stats' scene.path
+    std::string overlays;          // "aa,shadow,photons", "all" or "none"
     std::optional<float> opacity;  // for every overlay
     float exposure = 0, diff_exposure = 0;
     std::string tone_map = "clamp";

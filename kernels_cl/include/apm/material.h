@@ -8,7 +8,8 @@
 APM_INLINE float3 Reflect(float3 d, float3 n) { return d - 2.0f * dot(d, n) * n; }
 
 // Unpolarised Fresnel reflectance at a dielectric boundary; cos_i > 0 measured on the
-// incident side, eta = n_incident / n_transmitted. Returns 1 for total internal reflection.
+// incident side, eta = n_incident / n_transmitted. Returns 1 for total internal
+// reflection.
 APM_INLINE float Fresnel_Dielectric(float cos_i, float eta) {
     float sin2_t = eta * eta * fmax(0.0f, 1.0f - cos_i * cos_i);
     if (sin2_t >= 1.0f) return 1.0f;
@@ -38,7 +39,8 @@ APM_INLINE float3 Material_DiffuseAlbedo(__global const Material* m) {
 
 // BRDF value for unit n (facing wo), wo (towards the viewer) and wi (towards the light).
 // Phong is the normalised modified Phong lobe ks (e+2)/(2 pi) cos^e(alpha).
-APM_INLINE float3 Material_Brdf(__global const Material* m, float3 n, float3 wo, float3 wi) {
+APM_INLINE float3 Material_Brdf(__global const Material* m, float3 n, float3 wo,
+                                float3 wi) {
     float3 f = F3(m->color0) * APM_INV_PI;
     if (m->type == APM_MAT_PHONG) {
         float c = dot(Reflect(-wi, n), wo);

@@ -16,7 +16,9 @@ APM_INLINE Float3 ToFloat3(float3 a) {
     r.z = a.z;
     return r;
 }
-APM_INLINE float Luminance(float3 c) { return 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z; }
+APM_INLINE float Luminance(float3 c) {
+    return 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z;
+}
 
 // ---- Random numbers ----
 // Counter-based: a path's numbers depend only on (seed, path id, ...), never on which
