@@ -187,8 +187,15 @@ TEST(ViewerComposite, EdgePhotonsAtTheirPixelsColouredByDepth) {
     Image8 deep = composite(d, nullptr, s);
     EXPECT_EQ(px(deep, 3, 2), px(base, 3, 2));
     EXPECT_EQ(px(deep, 7, 4), grey(2 / 3.0f));
+    s.photons.min_depth = 0;
+    s.photons.edge_only = true;  // (7, 4) was refined for its spread, (3, 2) not at all
+    Image8 edges = composite(d, nullptr, s);
+    EXPECT_EQ(px(edges, 3, 2), px(base, 3, 2));
+    EXPECT_EQ(px(edges, 7, 4), px(base, 7, 4));
+    EXPECT_EQ(px(edges, 5, 2), grey(1 / 3.0f));
+    EXPECT_EQ(px(edges, 9, 6), grey(1.0f));
     s.photons.caustic = false;
-    EXPECT_EQ(px(composite(d, nullptr, s), 7, 4), px(base, 7, 4));
+    EXPECT_EQ(px(composite(d, nullptr, s), 5, 2), px(base, 5, 2));
 }
 
 TEST(ViewerComposite, FlipAndDifference) {

@@ -62,6 +62,8 @@ int main(int argc, char** argv) {
     app.add_option("--diff-exposure", o.diff_exposure, "Exposure of |A - B| in stops");
     app.add_option("--photon-min-depth", o.photon_min_depth,
                    "Edge photons: hide those refined fewer times");
+    app.add_flag("--photon-edges-only", o.photon_edges_only,
+                 "Edge photons: only those of edge and fold refinements");
     app.add_option("--photon-maps", o.photon_maps,
                    "Edge photons of: caustic | global | both");
     app.add_option("--select", o.select, "X,Y: the pixel inspected at start");

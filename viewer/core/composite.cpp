@@ -212,6 +212,7 @@ Image8 composite(const RenderData& a, const RenderData* b, const CompositeSettin
             if (p.map == APM_MAP_CAUSTIC ? !s.photons.caustic : !s.photons.global)
                 continue;
             if (s.photons.facing_only && !p.facing) continue;
+            if (s.photons.edge_only && !p.edge) continue;
             if (static_cast<size_t>(p.pixel) >= n) continue;
             deepest[p.pixel] = std::max<int>(deepest[p.pixel], p.depth);
         }

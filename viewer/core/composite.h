@@ -52,6 +52,7 @@ struct PhotonStyle {
     int min_depth = 0;  // hide photons refined fewer times
     bool caustic = true, global = true;
     bool facing_only = true;  // drop photons on surfaces turned away from the camera
+    bool edge_only = false;   // only photons of edge and fold refinements, not spread
 };
 
 enum class Source { A, B, Difference };  // which render the base image shows

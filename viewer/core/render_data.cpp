@@ -104,7 +104,9 @@ void prepare(RenderData& d) {
             if (pixel < 0) continue;
             int depth = photon_depth(p);
             bool facing = dot(decode_oct(p.normal_oct), cam.origin - pos) > 0;
-            d.projected.push_back({pixel, static_cast<uint8_t>(depth), map, facing});
+            bool edge = (p.info & APM_PHOTON_EDGE) != 0;
+            d.projected.push_back(
+                {pixel, static_cast<uint8_t>(depth), map, facing, edge});
             d.max_photon_depth = std::max(d.max_photon_depth, depth);
         }
     };

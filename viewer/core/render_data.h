@@ -58,6 +58,7 @@ struct ProjectedPhoton {
     uint8_t depth;  // adaptive refinement depth (Photon.info bits 16..23)
     uint8_t map;    // APM_MAP_GLOBAL or APM_MAP_CAUSTIC
     bool facing;    // its surface normal faces the camera
+    bool edge;      // APM_PHOTON_EDGE: its cell descends from an edge or fold refinement
 };
 
 inline int photon_depth(const abi::Photon& p) {

@@ -95,6 +95,7 @@ CompositeSettings composite_settings(const ViewerOptions& o) {
     else
         throw UsageError("--show: expected a, b or diff");
     s.photons.min_depth = o.photon_min_depth;
+    s.photons.edge_only = o.photon_edges_only;
     if (o.photon_maps != "both" && o.photon_maps != "caustic" &&
         o.photon_maps != "global")
         throw UsageError("--photon-maps: expected caustic, global or both");

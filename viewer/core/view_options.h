@@ -32,6 +32,7 @@ struct ViewerOptions {
     std::string layer = "beauty";
     std::string show = "a";  // a | b | diff
     int photon_min_depth = 0;
+    bool photon_edges_only = false;
     std::string photon_maps = "both";  // caustic | global | both
     std::string screenshot;            // PNG path: draw one frame, save it, exit
     bool no_ui = false;                // image only (window = image size x zoom)

@@ -65,6 +65,11 @@ void overlays_panel(ViewerState& s) {
         if (ImGui::Checkbox("caustic map", &p.caustic)) s.dirty = true;
         ImGui::SameLine();
         if (ImGui::Checkbox("global map", &p.global)) s.dirty = true;
+        if (ImGui::Checkbox("edges only", &p.edge_only)) s.dirty = true;
+        help_marker(
+            "Only photons whose cell was refined at an edge or a caustic fold; "
+            "without it, also the coarse photons and those refined for their "
+            "spread (adaptive.caustic_spread).");
         if (ImGui::Checkbox("facing the camera only", &p.facing_only)) s.dirty = true;
         help_marker(
             "Photons are projected with the render's camera without an occlusion "

@@ -23,13 +23,12 @@ ViewCamera synthetic_camera(int w, int h) {
 
 const std::vector<SyntheticPhoton>& synthetic_photons() {
     static const std::vector<SyntheticPhoton> p = {
-        {3, 2, 0, true, true},
-        {5, 2, 1, true, true},
-        {7, 4, 2, true, true},
-        {9, 6, 3, true, true},
-        {9, 6, 1, true, true},     // two in one pixel: deepest
-                                   // shows
-        {11, 3, 0, false, false},  // turned away from the camera
+        {3, 2, 0, true, true, false},
+        {5, 2, 1, true, true, true},
+        {7, 4, 2, true, true, false},  // refined for its spread, not at an edge
+        {9, 6, 3, true, true, true},
+        {9, 6, 1, true, true, true},      // two in one pixel: deepest shows
+        {11, 3, 0, false, false, false},  // turned away from the camera
     };
     return p;
 }
@@ -60,7 +59,8 @@ SyntheticRender make_synthetic(int w, int h) {
         p.position = {pos.x, pos.y, pos.z};
         p.normal_oct = encode_oct(sp.facing ? d * -1.0f : d);
         p.power = {1, 1, 1};
-        p.info = (static_cast<uint32_t>(sp.depth) << APM_PHOTON_DEPTH_SHIFT) | 1u;
+        p.info = (static_cast<uint32_t>(sp.depth) << APM_PHOTON_DEPTH_SHIFT) | 1u |
+                 (sp.edge ? APM_PHOTON_EDGE : 0u);
         (sp.caustic ? r.caustic : r.global).push_back(p);
     }
 

@@ -41,6 +41,7 @@ SyntheticRender make_synthetic(int w, int h);
 struct SyntheticPhoton {
     int x, y, depth;
     bool caustic, facing;
+    bool edge;  // APM_PHOTON_EDGE: its cell was refined at an edge (not for spread)
 };
 const std::vector<SyntheticPhoton>& synthetic_photons();
 
