@@ -150,16 +150,15 @@ TEST(AdaptivePhotons, CausticFoldsAreRefinedAtSecondOrder) {
         return o[0] - d[0] * o[1] / d[1];  // the floor is y = 0
     };
     int gx, gy;
-    stratify(3000, gx, gy);
+    stratify(scene.adaptive.caustic, gx, gy);  // one light, one target: the whole grid
     const int sub_samples = 64;
     std::vector<bool> fold_row(gx, false);
     for (int cx = 0; cx < gx; ++cx) {
         double prev_r = NAN, prev_dr = NAN;
         for (int k = 0; k <= sub_samples; ++k) {
-            double s1 = (cx + double(k) / sub_samples) / gx, h = 1e-7;
-            double r0 = rho(std::clamp(s1, h, 1 - h));
-            double dr =
-                rho(std::clamp(s1, h, 1 - h) + h) - rho(std::clamp(s1, h, 1 - h) - h);
+            const double h = 1e-7;
+            double s1 = std::clamp((cx + double(k) / sub_samples) / gx, h, 1 - h);
+            double r0 = rho(s1), dr = rho(s1 + h) - rho(s1 - h);
             if (std::isnan(r0) || std::isnan(dr)) continue;
             if (!std::isnan(prev_r) &&
                 ((r0 > 0) != (prev_r > 0) || (dr > 0) != (prev_dr > 0)))
