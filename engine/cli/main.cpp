@@ -20,6 +20,7 @@
 #include "engine/render/compile.h"
 #include "engine/render/render_plan.h"
 #include "engine/render/renderer.h"
+#include "engine/render/resource_plan.h"
 #include "engine/scene/scene.h"
 
 namespace {
@@ -29,6 +30,7 @@ struct CommonArgs {
     std::vector<std::string> sets;
     std::string mode;
     int seed = -1;
+    uint64_t max_memory = 0;  // bytes; 0: the memory available
 };
 
 apm::Scene load(const CommonArgs& a) {
@@ -37,6 +39,16 @@ apm::Scene load(const CommonArgs& a) {
     if (!a.mode.empty()) overrides.push_back({"mode", a.mode});
     if (a.seed >= 0) overrides.push_back({"seed", std::to_string(a.seed)});
     return apm::load_scene(a.scene, overrides);
+}
+
+// The resource plan of `scene`; throws (one "error:" line) when its memory does not
+// fit --max-memory or the memory available, before any file, device or photon work.
+apm::ResourceEstimate check_resources(const apm::Scene& scene, uint64_t max_memory) {
+    apm::ResourceEstimate need = apm::estimate_resources(apm::make_plan(scene), scene);
+    const double limit = max_memory ? double(max_memory) : apm::available_memory_bytes();
+    if (auto refusal = apm::memory_refusal(need, limit, max_memory != 0))
+        throw std::runtime_error(*refusal);
+    return need;
 }
 
 // What `render` writes (docs/OUTPUTS.md): the images named by -o, and beside the
@@ -70,15 +82,18 @@ int cmd_render(const CommonArgs& a, const OutputArgs& o, bool quiet, int threads
     apm::ExrContents exr;
     exr.layers = apm::select_layers(o.layers);  // validated by the option's check
     apm::Scene scene = load(a);
+    const apm::ResourceEstimate need = check_resources(scene, a.max_memory);
     for (const std::string& f : files) prepare_folder(f);
     const apm::RenderPlan plan = apm::make_plan(scene, threads);
     for (const auto& w : plan.warnings) spdlog::warn("{}", w);
     apm::cli::ProgressLine bar(!quiet && isatty(STDERR_FILENO));
+    bar.set_work(apm::stage_costs(need.work));
     bar.update(-1, "device");
     apm::ClContext cl;
     apm::RenderResult r = apm::render(
         scene, plan, cl, [&](double f, const char* stage) { bar.update(f, stage); });
     bar.update(-1, "output");
+    for (const auto& w : apm::cap_warnings(r.stats)) spdlog::warn("{}", w);
 
     auto t = std::chrono::steady_clock::now();
     exr.strings = {{"apm:version", APM_VERSION},
@@ -140,6 +155,14 @@ int cmd_info(const CommonArgs& a) {
     const apm::RenderPlan plan = apm::make_plan(scene);
     for (const auto& w : plan.warnings) spdlog::warn("{}", w);
     std::cout << "plan       " << plan.to_json().dump(2) << "\n";
+    const apm::ResourceEstimate need = apm::estimate_resources(plan, scene);
+    std::cout << apm::describe(need);
+    const double limit =
+        a.max_memory ? double(a.max_memory) : apm::available_memory_bytes();
+    const auto refusal = apm::memory_refusal(need, limit, a.max_memory != 0);
+    std::cout << fmt::format("limit      {} ({}): {}\n", apm::format_bytes(limit),
+                             a.max_memory ? "--max-memory" : "available",
+                             refusal ? "render would refuse: " + *refusal : "fits");
     apm::ClContext cl;
     std::cout << fmt::format("opencl     {}\n", cl.description());
     return 0;
@@ -201,6 +224,11 @@ int main(int argc, char** argv) {
             ->check(CLI::IsMember({"adaptive", "conventional"}));
         c->add_option("--seed", args.seed, "Random seed (overrides 'seed')")
             ->check(CLI::NonNegativeNumber);
+        c->add_option(
+             "--max-memory", args.max_memory,
+             "Refuse a render whose estimated peak memory exceeds this (512M, 2G; "
+             "default: the memory available)")
+            ->transform(CLI::AsSizeValue(false));
     };
     OutputArgs outputs;
     CLI::App* render = app.add_subcommand("render",

@@ -23,8 +23,16 @@ void ProgressLine::update(double f, const char* stage) {
     if (stage_ != stage) stage_ = stage, stage_start_ = now;
     const double elapsed = std::chrono::duration<double>(now - stage_start_).count();
     const double total = std::chrono::duration<double>(now - render_start_).count();
+    // The whole render's share done, timed from the first stage with work; else the
+    // stage's own fraction and clock.
+    double done = f >= 0 ? work_done(stages_, stage, f) : -1;
+    if (done >= 0 && !work_started_) work_started_ = true, work_start_ = stage_start_;
+    const double clock =
+        done >= 0 ? std::chrono::duration<double>(now - work_start_).count() : elapsed;
+    if (done < 0) done = f;
     std::string eta = "";
-    if (f > 0.02 && f < 1) eta = fmt::format(", ETA {:.1f} s", elapsed * (1 - f) / f);
+    if (done > 0.02 && done < 1)
+        eta = fmt::format(", ETA {:.1f} s", clock * (1 - done) / done);
     std::string bar;
     if (f >= 0) {
         const int filled = static_cast<int>(std::clamp(f, 0.0, 1.0) * 24);

@@ -1,10 +1,13 @@
 // The progress line of a render on a terminal: the stage, a bar, the stage's elapsed
-// time and its ETA. No C++ progress-bar library is packaged in Debian 12, so this is
-// fmt on stderr; it draws nothing unless stderr is a terminal.
+// time and the render's ETA. No C++ progress-bar library is packaged in Debian 12, so
+// this is fmt on stderr; it draws nothing unless stderr is a terminal.
 #pragma once
 
 #include <chrono>
 #include <string>
+#include <vector>
+
+#include "engine/render/resource_plan.h"
 
 namespace apm::cli {
 
@@ -12,6 +15,9 @@ class ProgressLine {
   public:
     explicit ProgressLine(bool enabled);
     ~ProgressLine();  // clears the line
+    // The stages' estimated costs (the resource plan): the ETA is then the whole
+    // render's, from the share of its work done; without them, the stage's own.
+    void set_work(std::vector<StageCost> stages) { stages_ = std::move(stages); }
     // f in [0, 1] of `stage`; a new stage name restarts its clock. f < 0: unknown.
     void update(double f, const char* stage);
     // Erases the line, so that the next message starts on a clean row.
@@ -22,6 +28,9 @@ class ProgressLine {
     bool enabled_, drawn_ = false;
     std::string stage_;
     Clock::time_point stage_start_, render_start_;
+    std::vector<StageCost> stages_;
+    bool work_started_ = false;
+    Clock::time_point work_start_;  // when the first stage with a cost began
 };
 
 }  // namespace apm::cli

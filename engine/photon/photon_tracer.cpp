@@ -118,6 +118,21 @@ void PhotonTracer::run_batch(abi::EmitBatch b, int grid_x, int grid_y,
         if (progress_) progress_(double(coarse_done_) / double(coarse_total_), depth);
         b.refine = es.refine && depth < es.max_depth ? 1 : 0;
         std::vector<abi::PhotonCell> queued = launch(b, cells, targets, out, stats);
+        // ---- Within adaptive.max_cells: the cells whose children no longer fit are
+        // traced as they are (their photons stand for the whole cell) ----
+        const long long children = static_cast<long long>(es.split) * es.split;
+        const long long fit =
+            std::max(0LL, es.max_cells - stats.refined_paths) / children;
+        if (static_cast<long long>(queued.size()) > fit) {
+            std::vector<abi::PhotonCell> unsplit(queued.begin() + fit, queued.end());
+            queued.resize(fit);
+            stats.cap_reached = true;
+            abi::EmitBatch leaf = b;
+            leaf.refine = 0;
+            launch(leaf, unsplit, targets, out, stats);
+            stats.emitted -= static_cast<long long>(unsplit.size());  // counted above
+        }
+        stats.refined_paths += static_cast<long long>(queued.size()) * children;
         stats.refined_cells += static_cast<long long>(queued.size());
         for (const auto& c : queued) {
             refined.push_back({b.light, b.map, c});

@@ -18,6 +18,8 @@ struct MapStats {
     long long stored = 0;              // photons stored in the map
     long long refined_cells = 0;       // adaptive subdivisions (0 in conventional mode)
     long long refined_for_spread = 0;  // of those, for the caustic spread limit alone
+    long long refined_paths = 0;       // children traced (at most max_cells)
+    bool cap_reached = false;          // refinement stopped at max_cells
     Vec3 emitted_power;  // sum of emitted photon powers, W (global map: exact)
     long long rays = 0;  // rays traced for this map
 };
@@ -51,6 +53,9 @@ struct EmissionSettings {
     bool refine = false;
     int split = 2;      // a refined cell becomes split x split children
     int max_depth = 0;  // deepest subdivision level
+    // Children refinement may add to each map; at the cap the remaining disagreeing
+    // cells are traced unsplit (MapStats::cap_reached).
+    int max_cells = 1000000;
     // Caustic cells whose photons are predicted to land further apart than this on the
     // receiver are refined too (scene units; 0: only disagreeing cells).
     float caustic_spread_limit = 0;

@@ -14,7 +14,8 @@ nlohmann::json map_json(const MapStats& m) {
     return {{"emitted", m.emitted},
             {"stored", m.stored},
             {"refined_cells", m.refined_cells},
-            {"refined_for_spread", m.refined_for_spread}};
+            {"refined_for_spread", m.refined_for_spread},
+            {"cap_reached", m.cap_reached}};
 }
 
 }  // namespace

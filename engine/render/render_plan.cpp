@@ -40,6 +40,7 @@ RenderPlan make_plan(const Scene& scene, int threads) {
     es.max_bounces = scene.photons.max_bounces;
     es.split = scene.adaptive.split;
     es.max_depth = scene.adaptive.max_depth;
+    es.max_cells = scene.adaptive.max_cells;
     es.caustic_spread_limit = scene.adaptive.caustic_spread * scene.photons.max_radius;
 
     EyeSettings& eye = p.eye;
@@ -80,7 +81,7 @@ RenderPlan make_plan(const Scene& scene, int threads) {
 
 // The sub-settings as JSON objects, field by field under their C++ names.
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(EmissionSettings, caustic, global, max_bounces, refine,
-                                   split, max_depth, caustic_spread_limit)
+                                   split, max_depth, max_cells, caustic_spread_limit)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(EyeSettings, adaptive_aa, adaptive_light, aa_midpoints,
                                    aa_n, light_samples_x, light_samples_y,
                                    max_specular_depth, min_throughput,

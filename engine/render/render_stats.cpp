@@ -2,6 +2,8 @@
 
 #include <filesystem>
 
+#include "engine/render/resource_plan.h"
+
 namespace apm {
 
 void add_render_stats(nlohmann::json& st, const Scene& scene, const CompiledScene& cs,
@@ -24,6 +26,8 @@ void add_render_stats(nlohmann::json& st, const Scene& scene, const CompiledScen
                    {"lights", cs.lights.size()}};
     st["settings"] = scene.settings;
     st["plan"] = plan.to_json();
+    // The estimate, beside the measured peak RSS (tests/bench/memory_estimate.py).
+    st["resources"] = estimate_resources(plan, scene).to_json();
 }
 
 }  // namespace apm

@@ -124,6 +124,7 @@ struct AdaptiveSettings {
     int global = 100000;  // coarse global photon budget
     int split = 2;        // a disagreeing photon cell splits into split x split
     int max_depth = 3;    // photon cell subdivision levels at most
+    int max_cells = 1000000;  // children refinement adds to each photon map at most
     // Caustic cells also split where their photons are predicted to land further apart
     // than this many gather radii (photons.max_radius); 0: edges only.
     float caustic_spread = 0.0f;

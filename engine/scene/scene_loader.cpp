@@ -207,6 +207,7 @@ const Fields<AdaptiveSettings> kAdaptiveFields = {
     {.key = "global", .member = &AdaptiveSettings::global, .rule = kNonNegative},
     {.key = "split", .member = &AdaptiveSettings::split, .rule = kSplit},
     {.key = "max_depth", .member = &AdaptiveSettings::max_depth, .rule = kNonNegative},
+    {.key = "max_cells", .member = &AdaptiveSettings::max_cells, .rule = kNonNegative},
     {.key = "caustic_spread",
      .member = &AdaptiveSettings::caustic_spread,
      .rule = kNonNegative},
