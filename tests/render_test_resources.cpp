@@ -113,6 +113,19 @@ TEST(ResourcePlan, WorkDoneWeighsStagesByTheirCost) {
     EXPECT_EQ(apm::work_done({}, "photons", 0.5), -1);
 }
 
+TEST(ResourcePlan, RunawayWorkIsWarnedNamingItsSetting) {
+    const apm::Scene conv = cornell({{"mode", "conventional"}});
+    EXPECT_FALSE(apm::work_warning(estimate(conv), apm::make_plan(conv)));
+    const apm::Scene many =
+        cornell({{"mode", "conventional"}, {"sampling.light_samples", "99856"}});
+    const auto w = apm::work_warning(estimate(many), apm::make_plan(many));
+    ASSERT_TRUE(w);
+    EXPECT_NE(w->find("shadow rays (sampling.light_samples = 99856"), std::string::npos)
+        << *w;
+    const apm::Scene aa = cornell({{"mode", "conventional"}, {"sampling.aa", "64"}});
+    EXPECT_TRUE(apm::work_warning(estimate(aa), apm::make_plan(aa)));
+}
+
 // ---- The CLI ----
 
 using CliRun = apm::test::CommandResult;
@@ -164,6 +177,12 @@ TEST(ResourceCli, InfoPrintsTheEstimate) {
     for (const char* s : {"memory     ~", "  frame ", "global photons", "eye rays",
                           "shadow rays", "gathers", "render would refuse"})
         EXPECT_NE(r.out.find(s), std::string::npos) << s << "\n" << r.out;
+    EXPECT_EQ(r.out.find("slow "), std::string::npos) << r.out;
+    r = run("info scenes/cornell.yaml --mode conventional --set sampling.aa=64");
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find("slow       this render's estimated work is ~"),
+              std::string::npos)
+        << r.out;
 }
 
 const char* kSmall =

@@ -44,10 +44,12 @@ apm::Scene load(const CommonArgs& a) {
 // The resource plan of `scene`; throws (one "error:" line) when its memory does not
 // fit --max-memory or the memory available, before any file, device or photon work.
 apm::ResourceEstimate check_resources(const apm::Scene& scene, uint64_t max_memory) {
-    apm::ResourceEstimate need = apm::estimate_resources(apm::make_plan(scene), scene);
+    const apm::RenderPlan plan = apm::make_plan(scene);
+    apm::ResourceEstimate need = apm::estimate_resources(plan, scene);
     const double limit = max_memory ? double(max_memory) : apm::available_memory_bytes();
     if (auto refusal = apm::memory_refusal(need, limit, max_memory != 0))
         throw std::runtime_error(*refusal);
+    if (auto slow = apm::work_warning(need, plan)) spdlog::warn("{}", *slow);
     return need;
 }
 
@@ -157,6 +159,8 @@ int cmd_info(const CommonArgs& a) {
     std::cout << "plan       " << plan.to_json().dump(2) << "\n";
     const apm::ResourceEstimate need = apm::estimate_resources(plan, scene);
     std::cout << apm::describe(need);
+    if (auto slow = apm::work_warning(need, plan))
+        std::cout << "slow       " << *slow << "\n";
     const double limit =
         a.max_memory ? double(a.max_memory) : apm::available_memory_bytes();
     const auto refusal = apm::memory_refusal(need, limit, a.max_memory != 0);

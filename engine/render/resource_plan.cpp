@@ -77,7 +77,7 @@ MapPaths map_paths(const EmissionSettings& es, int cells, double queued_share) {
 }
 
 std::string pretty(double v) {
-    if (v >= 1e9) return fmt::format("{:.3g}e9", v / 1e9);
+    if (v >= 1e9) return fmt::format("{:.3g}G", v / 1e9);
     if (v >= 1e6) return fmt::format("{:.3g}M", v / 1e6);
     return fmt::format("{:.0f}", v);
 }
@@ -359,6 +359,42 @@ double work_done(const std::vector<StageCost>& stages, const std::string& stage,
     }
     if (before < 0 || total <= 0) return -1;
     return (before + std::clamp(f, 0.0, 1.0) * own) / total;
+}
+
+std::optional<std::string> work_warning(const ResourceEstimate& e, const RenderPlan& plan,
+                                        double seconds) {
+    const WorkEstimate& w = e.work;
+    const double total = w.photons_cost() + w.kdtree_cost() + w.eye_cost();
+    if (total <= seconds) return std::nullopt;
+    const EyeSettings& eye = plan.eye;
+    const std::string image =
+        fmt::format("image.width x image.height = {} x {}", plan.width, plan.height);
+    const std::string aa = fmt::format("sampling.aa = {}", eye.aa_n);
+    const struct {
+        double cost;
+        std::string what;
+    } parts[] = {
+        {w.photons_cost(),
+         fmt::format("{} photon rays ({} = {} / {} = {})", pretty(w.photon_rays),
+                     plan.emission.refine ? "adaptive.caustic" : "photons.caustic",
+                     plan.emission.caustic,
+                     plan.emission.refine ? "adaptive.global" : "photons.global",
+                     plan.emission.global)},
+        {w.eye_rays * kSecondsPerRay,
+         fmt::format("{} eye rays ({}, {})", pretty(w.eye_rays), aa, image)},
+        {w.shadow_rays * kSecondsPerRay,
+         fmt::format("{} shadow rays (sampling.light_samples = {}, {})",
+                     pretty(w.shadow_rays), eye.light_samples_x * eye.light_samples_y,
+                     aa)},
+        {w.gathers * kSecondsPerGather,
+         fmt::format("{} photon-map gathers ({}, {})", pretty(w.gathers), aa, image)},
+    };
+    const auto* top = &parts[0];
+    for (const auto& p : parts)
+        if (p.cost > top->cost) top = &p;
+    return fmt::format(
+        "this render's estimated work is ~{:.0f} min on a 2-core machine, mostly {}",
+        total / 60, top->what);
 }
 
 std::vector<std::string> cap_warnings(const nlohmann::json& stats) {

@@ -84,6 +84,11 @@ std::vector<StageCost> stage_costs(const WorkEstimate& work);
 double work_done(const std::vector<StageCost>& stages, const std::string& stage,
                  double f);
 
+// A warning for a render whose estimated work takes more than `seconds` on the
+// reference machine, naming the largest part's rays and setting; nothing otherwise.
+std::optional<std::string> work_warning(const ResourceEstimate& e, const RenderPlan& plan,
+                                        double seconds = 600);
+
 // One warning per photon map whose refinement stopped at adaptive.max_cells, from a
 // render's stats.
 std::vector<std::string> cap_warnings(const nlohmann::json& stats);
