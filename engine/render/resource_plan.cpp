@@ -170,7 +170,7 @@ ResourceEstimate estimate_resources(const RenderPlan& plan, const Scene& scene) 
     // slots the kernels write; at most every pixel of a tile is supersampled ----
     const int aa = eye.aa_n;
     const double n2 = double(aa) * aa;
-    const double tile = std::min(px, double(std::max(256, 65536 / std::max(1, aa * aa))));
+    const double tile = std::min(px, std::max(256.0, std::floor(65536 / n2)));
     // Sub-samples per pixel that shade: adaptive AA splits a share of the pixels.
     const double spp = eye.adaptive_aa ? (1 - kAaShare) + kAaShare * n2 : n2;
     auto tile_bytes = [&](double samples) {
