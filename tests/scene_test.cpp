@@ -119,7 +119,7 @@ TEST(SceneDefaults, SettingsJsonHoldsEveryEffectiveSetting) {
                      "min_throughput": 0.01},
         "adaptive": {"photons": true, "light": true, "aa": true, "order": 1,
                      "caustic": 5000, "global": 100000, "split": 2, "max_depth": 3,
-                     "caustic_spread": 0, "aa_midpoints": false,
+                     "max_cells": 1000000, "caustic_spread": 0, "aa_midpoints": false,
                      "highlight_threshold": 0.1},
         "output": {"exposure": 0},
         "mode": "adaptive",
