@@ -137,6 +137,12 @@ int cmd_info(const CommonArgs& a) {
                                  e.refine ? "coarse cells, refined" : "photons",
                                  m == scene.mode ? "  (this render)" : "");
     }
+    apm::Scene reference = scene;
+    reference.mode = apm::Mode::Reference;
+    const apm::PathSettings path = apm::make_plan(reference).path;
+    std::cout << fmt::format("budget     {:<12} {} paths per pixel, max depth {}{}\n",
+                             "reference", path.spp, path.max_depth,
+                             scene.mode == apm::Mode::Reference ? "  (this render)" : "");
     const apm::RenderPlan plan = apm::make_plan(scene);
     for (const auto& w : plan.warnings) spdlog::warn("{}", w);
     std::cout << "plan       " << plan.to_json().dump(2) << "\n";
@@ -152,7 +158,7 @@ constexpr int kMaxThreads = 1024;
 constexpr const char* kUsage =
     "usage: apm-engine render SCENE.yaml [-o OUT.exr|OUT.png|OUT.jpg] [--layers LIST]\n"
     "                         [--no-stats] [--dump-photons] [--mode "
-    "adaptive|conventional]\n"
+    "adaptive|conventional|reference]\n"
     "       apm-engine info SCENE.yaml\n"
     "       apm-engine --version | --help";
 
@@ -197,8 +203,9 @@ int main(int argc, char** argv) {
         c->add_option("--set", args.sets,
                       "Override a scene key by its dotted path, e.g. image.width=150 "
                       "(repeatable)");
-        c->add_option("--mode", args.mode, "adaptive | conventional (overrides 'mode')")
-            ->check(CLI::IsMember({"adaptive", "conventional"}));
+        c->add_option("--mode", args.mode,
+                      "adaptive | conventional | reference (overrides 'mode')")
+            ->check(CLI::IsMember({"adaptive", "conventional", "reference"}));
         c->add_option("--seed", args.seed, "Random seed (overrides 'seed')")
             ->check(CLI::NonNegativeNumber);
     };

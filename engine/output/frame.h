@@ -10,6 +10,7 @@ struct Frame {
     int width = 0, height = 0;
     // RGB interleaved, width * height * 3, row-major from the top-left pixel.
     std::vector<float> beauty, direct, caustic, indirect;
+    std::vector<float> variance;  // reference mode: the variance of each pixel's mean
     // One value per pixel.
     std::vector<float> refine_aa, refine_shade, refine_shadow, refine_highlight;
     std::vector<float> photon_density;

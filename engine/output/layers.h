@@ -19,7 +19,7 @@ struct FrameLayer {
 };
 
 // In the EXR's channel order (the spec's; OpenEXR itself stores them sorted by name).
-inline constexpr std::array<FrameLayer, 9> kFrameLayers = {{
+inline constexpr std::array<FrameLayer, 10> kFrameLayers = {{
     {"beauty", "", 3, &Frame::beauty, "the final image"},
     {"direct", "direct.", 3, &Frame::direct, "direct illumination from the lights"},
     {"caustic", "caustic.", 3, &Frame::caustic, "caustics (caustic photon map)"},
@@ -36,6 +36,9 @@ inline constexpr std::array<FrameLayer, 9> kFrameLayers = {{
      "the same for the highlight prediction"},
     {"photons.density", "photons.density", 1, &Frame::photon_density,
      "stored photons projected into each pixel, ignoring occlusion"},
+    {"variance", "variance.", 3, &Frame::variance,
+     "reference mode: the variance of each pixel's mean (sample variance / spp); 0 in "
+     "the photon-mapping modes"},
 }};
 
 // A layer's EXR channels: {"R","G","B"}, {"direct.R",...}, {"refine.aa"}.

@@ -12,6 +12,8 @@ const char* to_string(IntegratorKind k) {
     switch (k) {
         case IntegratorKind::PhotonMapping:
             return "photon_mapping";
+        case IntegratorKind::Reference:
+            return "reference";
     }
     return "?";
 }
@@ -19,6 +21,8 @@ const char* to_string(IntegratorKind k) {
 RenderPlan make_plan(const Scene& scene, int threads) {
     RenderPlan p;
     p.mode = scene.mode;
+    const bool reference = scene.mode == Mode::Reference;
+    p.integrator = reference ? IntegratorKind::Reference : IntegratorKind::PhotonMapping;
     p.indirect = scene.indirect;
     p.width = scene.width;
     p.height = scene.height;
@@ -55,9 +59,24 @@ RenderPlan make_plan(const Scene& scene, int threads) {
     eye.min_throughput = scene.sampling.min_throughput;
     eye.highlight_threshold = scene.adaptive.highlight_threshold;
     eye.seed = scene.seed;
+    p.path = {scene.sampling.spp, scene.sampling.max_depth, scene.sampling.rr_depth};
 
     // Budgets set by --set that the chosen mode ignores: a silent no-op is a trap.
     const char* mode = to_string(scene.mode);
+    if (reference) {
+        es.caustic = es.global = 0;  // the path tracer emits no photons
+        for (const char* key :
+             {"photons.caustic", "photons.global", "adaptive.caustic", "adaptive.global"})
+            if (scene.overridden_keys.count(key))
+                p.warnings.push_back(fmt::format(
+                    "{} is ignored in reference mode; the path tracer emits no photons "
+                    "(it traces sampling.spp = {} paths per pixel)",
+                    key, p.path.spp));
+    } else if (scene.overridden_keys.count("sampling.spp")) {
+        p.warnings.push_back(fmt::format(
+            "sampling.spp is ignored in {} mode; only reference mode traces paths",
+            mode));
+    }
     for (const char* map : {"caustic", "global"}) {
         const std::string uniform = fmt::format("photons.{}", map);
         const std::string coarse = fmt::format("adaptive.{}", map);
@@ -67,7 +86,7 @@ RenderPlan make_plan(const Scene& scene, int threads) {
                 "{} is ignored in {} mode with adaptive.photons on; it emits {} = {} "
                 "coarse cells (plus refinements)",
                 uniform, mode, coarse, used));
-        if (!es.refine && scene.overridden_keys.count(coarse))
+        if (!es.refine && !reference && scene.overridden_keys.count(coarse))
             p.warnings.push_back(fmt::format(
                 "{} is ignored in {} mode{}; it emits {} = {} photons", coarse, mode,
                 adaptive ? " with adaptive.photons off" : "", uniform, used));
@@ -81,6 +100,7 @@ RenderPlan make_plan(const Scene& scene, int threads) {
 // The sub-settings as JSON objects, field by field under their C++ names.
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(EmissionSettings, caustic, global, max_bounces, refine,
                                    split, max_depth, caustic_spread_limit)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(PathSettings, spp, max_depth, rr_depth)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(EyeSettings, adaptive_aa, adaptive_light, aa_midpoints,
                                    aa_n, light_samples_x, light_samples_y,
                                    max_specular_depth, min_throughput,
@@ -103,7 +123,8 @@ nlohmann::json RenderPlan::to_json() const {
             {"kernel_options", kernel_options},
             {"emission", emission},
             {"eye", eye},
-            {"estimate", estimate}};
+            {"estimate", estimate},
+            {"path", path}};
 }
 
 }  // namespace apm

@@ -15,8 +15,8 @@
 namespace apm {
 
 // Which estimator renders the image (docs/METHOD.md): the photon mapper of the paper,
-// in its conventional or adaptive settings.
-enum class IntegratorKind { PhotonMapping };
+// in its conventional or adaptive settings, or the reference path tracer.
+enum class IntegratorKind { PhotonMapping, Reference };
 
 // The eye pass: anti-aliasing, area-light sampling and the specular chain.
 struct EyeSettings {
@@ -31,6 +31,13 @@ struct EyeSettings {
     uint32_t seed = 1;
 };
 
+// The reference path tracer (reference mode): paths per pixel and their length.
+struct PathSettings {
+    int spp = 16;
+    int max_depth = 64;  // scattering vertices per path at most
+    int rr_depth = 3;    // vertices before Russian roulette starts
+};
+
 struct RenderPlan {
     Mode mode = Mode::Adaptive;
     IntegratorKind integrator = IntegratorKind::PhotonMapping;
@@ -43,6 +50,7 @@ struct RenderPlan {
     EmissionSettings emission;   // step 1: budgets and refinement
     EyeSettings eye;             // step 2: AA and the area light
     EstimateSettings estimate;   // photon-map density estimates
+    PathSettings path;           // reference mode's path tracer
     // One line per --set budget this plan ignores, naming the key it uses.
     std::vector<std::string> warnings;
 

@@ -90,7 +90,8 @@ struct CameraSpec {
     float fov_deg = 40;  // vertical field of view
 };
 
-enum class Mode { Adaptive, Conventional };
+// Reference: the unbiased path tracer (engine/render/reference.h), the ground truth.
+enum class Mode { Adaptive, Conventional, Reference };
 // How the photon-mapping integrator estimates indirect light at a shading point:
 // Direct reads the global photon map's density estimate there (the paper's choice).
 enum class IndirectEstimator { Direct };
@@ -111,6 +112,10 @@ struct SamplingSettings {
     int aa = 4;              // n: n x n stratified sub-samples per pixel
     int max_specular_depth = 8;
     float min_throughput = 0.01f;  // eye specular branches below this are dropped
+    // Reference mode (the path tracer) only:
+    int spp = 16;        // paths per pixel
+    int max_depth = 64;  // scattering vertices per path at most (1: direct light only)
+    int rr_depth = 3;    // vertices before Russian roulette starts
 };
 
 // The adaptive method (docs/METHOD.md §3-4). Used in adaptive mode only; each

@@ -56,7 +56,8 @@ struct Named {
 };
 
 constexpr Named<Mode> kModes[] = {{"adaptive", Mode::Adaptive},
-                                  {"conventional", Mode::Conventional}};
+                                  {"conventional", Mode::Conventional},
+                                  {"reference", Mode::Reference}};
 constexpr Named<IndirectEstimator> kIndirect[] = {{"direct", IndirectEstimator::Direct}};
 constexpr Named<PhotonFilter> kFilters[] = {{"cone", PhotonFilter::Cone},
                                             {"none", PhotonFilter::None}};
@@ -195,6 +196,9 @@ const Fields<SamplingSettings> kSamplingFields = {
      .member = &SamplingSettings::max_specular_depth,
      .rule = kNonNegative},
     {.key = "min_throughput", .member = &SamplingSettings::min_throughput, .rule = kUnit},
+    {.key = "spp", .member = &SamplingSettings::spp, .rule = kAtLeastOne},
+    {.key = "max_depth", .member = &SamplingSettings::max_depth, .rule = kNonNegative},
+    {.key = "rr_depth", .member = &SamplingSettings::rr_depth, .rule = kNonNegative},
 };
 constexpr Rule kOrder{[](double v) { return v == 1 || v == 2; }, "1 or 2"};
 constexpr Rule kSplit{[](double v) { return v >= 2; }, ">= 2"};

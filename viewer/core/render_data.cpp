@@ -21,7 +21,7 @@ namespace {
 constexpr bool names(Layer id, std::string_view name) {
     return kFrameLayers[static_cast<size_t>(id)].name == name;
 }
-static_assert(kFrameLayers.size() == static_cast<size_t>(Layer::PhotonDensity) + 1 &&
+static_assert(kFrameLayers.size() == static_cast<size_t>(Layer::Variance) + 1 &&
                   names(Layer::Beauty, "beauty") && names(Layer::Direct, "direct") &&
                   names(Layer::Caustic, "caustic") &&
                   names(Layer::Indirect, "indirect") &&
@@ -29,7 +29,8 @@ static_assert(kFrameLayers.size() == static_cast<size_t>(Layer::PhotonDensity) +
                   names(Layer::RefineShade, "refine.shade") &&
                   names(Layer::RefineShadow, "refine.shadow") &&
                   names(Layer::RefineHighlight, "refine.highlight") &&
-                  names(Layer::PhotonDensity, "photons.density"),
+                  names(Layer::PhotonDensity, "photons.density") &&
+                  names(Layer::Variance, "variance"),
               "Layer's enumerators are kFrameLayers' rows in order");
 
 }  // namespace

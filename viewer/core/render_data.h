@@ -35,6 +35,7 @@ enum class Layer {  // kFrameLayers' rows, in order
     RefineShadow,
     RefineHighlight,
     PhotonDensity,
+    Variance,
 };
 
 // A row of the engine's kFrameLayers with its enumerator.
