@@ -108,7 +108,7 @@ materials: {{floor: {}}}
 shapes:
   - {{type: quad, corner: [-5, 0, -5], edge1: [0, 0, 10], edge2: [10, 0, 0], material: floor}}
 lights:
-  - {{type: area, corner: [-0.5, 1, -0.3], edge1: [1, 0, 0], edge2: [0, 0, 0.6], radiance: 5}}
+  - {{type: area, corner: [-1.5, 1, -1.2], edge1: [3, 0, 0], edge2: [0, 0, 2.4], radiance: 5}}
 mode: reference
 sampling: {{spp: 4096}}
 )",
@@ -127,7 +127,7 @@ D3 unit(D3 a) {
     return {a[0] / l, a[1] / l, a[2] / l};
 }
 
-const D3 kLightCorner = {-0.5, 1, -0.3}, kLightE1 = {1, 0, 0}, kLightE2 = {0, 0, 0.6};
+const D3 kLightCorner = {-1.5, 1, -1.2}, kLightE1 = {3, 0, 0}, kLightE2 = {0, 0, 2.4};
 constexpr double kLe = 5;
 const D3 kUp = {0, 1, 0};
 
@@ -159,12 +159,12 @@ struct Phong {
 
 // Reflected radiance towards wo by midpoint quadrature over the light.
 double quadrature(D3 x, D3 wo, const Phong& f, int n = 96) {
-    const double area = 0.6;
+    const double area = kLightE1[0] * kLightE2[2];
     double sum = 0;
     for (int j = 0; j < n; ++j)
         for (int i = 0; i < n; ++i) {
-            const D3 p = {kLightCorner[0] + (i + 0.5) / n, kLightCorner[1],
-                          kLightCorner[2] + 0.6 * (j + 0.5) / n};
+            const D3 p = {kLightCorner[0] + kLightE1[0] * (i + 0.5) / n, kLightCorner[1],
+                          kLightCorner[2] + kLightE2[2] * (j + 0.5) / n};
             const D3 to = sub(p, x);
             const double d2 = dot(to, to);
             const D3 wi = unit(to);
@@ -204,10 +204,11 @@ TEST(Reference, DirectLightMatchesTheClosedForms) {
     // Diffuse: L = rho Le F (E = pi Le F and L = rho E / pi).
     RenderResult diffuse = render_yaml(floor_under_light("{type: diffuse, albedo: 0.7}"));
     // Phong: the light's image in the glossy lobe is in view; BSDF sampling, light
-    // sampling and their MIS weights must agree with the BRDF for this to hold.
-    const Phong phong{0.3, 0.5, 20};
+    // sampling and their MIS weights must agree with the BRDF for this to hold. The
+    // light is large, so that BSDF sampling carries most of the highlight.
+    const Phong phong{0.3, 0.5, 10};
     RenderResult glossy =
-        render_yaml(floor_under_light("{type: phong, kd: 0.3, ks: 0.5, exponent: 20}"));
+        render_yaml(floor_under_light("{type: phong, kd: 0.3, ks: 0.5, exponent: 10}"));
     for (auto [px, py] : pixels) {
         const size_t i = (size_t(py) * 12 + px) * 3;
         const double want_d = pixel_expectation(
@@ -216,7 +217,7 @@ TEST(Reference, DirectLightMatchesTheClosedForms) {
                     3 * std::sqrt(diffuse.frame.variance[i]))
             << "diffuse pixel " << px << "," << py;
         const double want_g = pixel_expectation(
-            cam, px, py, [&](D3 x, D3 wo) { return quadrature(x, wo, phong, 48); });
+            cam, px, py, [&](D3 x, D3 wo) { return quadrature(x, wo, phong, 64); });
         EXPECT_NEAR(glossy.frame.beauty[i], want_g,
                     3 * std::sqrt(glossy.frame.variance[i]))
             << "phong pixel " << px << "," << py;
