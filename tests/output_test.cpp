@@ -31,7 +31,7 @@ Frame random_frame(int w, int h, uint32_t seed) {
     std::uniform_real_distribution<float> u(-10.0f, 10.0f);
     for (std::vector<float>* v :
          {&f.beauty, &f.direct, &f.caustic, &f.indirect, &f.refine_aa, &f.refine_shade,
-          &f.refine_shadow, &f.refine_highlight, &f.photon_density})
+          &f.refine_shadow, &f.refine_highlight, &f.photon_density, &f.variance})
         for (float& x : *v) x = u(rng);
     // Values a half-float or lossy path would change.
     f.beauty[0] = 1e-30f;
@@ -48,7 +48,8 @@ TEST(Frame, ResizeAllocatesZeroedLayers) {
     f.resize(4, 5);
     EXPECT_EQ(f.width, 4);
     EXPECT_EQ(f.height, 5);
-    for (const std::vector<float>* v : {&f.beauty, &f.direct, &f.caustic, &f.indirect}) {
+    for (const std::vector<float>* v :
+         {&f.beauty, &f.direct, &f.caustic, &f.indirect, &f.variance}) {
         ASSERT_EQ(v->size(), 60u);
         for (float x : *v) EXPECT_EQ(x, 0.0f);
     }
@@ -132,7 +133,7 @@ TEST(Layers, SelectionByGroupOrList) {
             EXPECT_EQ(msg.rfind("unknown layer '", 0), 0u) << msg;
             EXPECT_NE(
                 msg.find("beauty, direct, caustic, indirect, refine.aa, refine.shade, "
-                         "refine.shadow, refine.highlight, photons.density"),
+                         "refine.shadow, refine.highlight, photons.density, variance"),
                 std::string::npos)
                 << msg;
         }
@@ -169,7 +170,10 @@ TEST(WriteExr, RoundTripChannelsBitExact) {
                                            "refine.shade",
                                            "refine.shadow",
                                            "refine.highlight",
-                                           "photons.density"};
+                                           "photons.density",
+                                           "variance.R",
+                                           "variance.G",
+                                           "variance.B"};
     ASSERT_EQ(spec.nchannels, int(want.size()));
     EXPECT_EQ(exr_channel_names(), want);  // the layer table is the documented list
     // OpenEXR stores a part's channels sorted by name whatever order they were written
@@ -191,7 +195,10 @@ TEST(WriteExr, RoundTripChannelsBitExact) {
                                                  "refine.aa",
                                                  "refine.highlight",
                                                  "refine.shade",
-                                                 "refine.shadow"};
+                                                 "refine.shadow",
+                                                 "variance.R",
+                                                 "variance.G",
+                                                 "variance.B"};
     EXPECT_EQ(spec.channelnames, read_order);
     EXPECT_EQ(std::set<std::string>(spec.channelnames.begin(), spec.channelnames.end()),
               std::set<std::string>(want.begin(), want.end()));
@@ -213,6 +220,7 @@ TEST(WriteExr, RoundTripChannelsBitExact) {
         if (layer == "direct") return rgb(f.direct, c);
         if (layer == "caustic") return rgb(f.caustic, c);
         if (layer == "indirect") return rgb(f.indirect, c);
+        if (layer == "variance") return rgb(f.variance, c);
         if (name == "refine.aa") return f.refine_aa[i];
         if (name == "refine.shade") return f.refine_shade[i];
         if (name == "refine.shadow") return f.refine_shadow[i];

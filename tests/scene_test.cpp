@@ -116,7 +116,7 @@ TEST(SceneDefaults, SettingsJsonHoldsEveryEffectiveSetting) {
         "photons": {"caustic": 25000, "global": 500000, "k": 100, "max_radius": 0.1,
                     "filter": "cone", "cone_k": 1.1, "max_bounces": 16},
         "sampling": {"light_samples": 64, "aa": 4, "max_specular_depth": 8,
-                     "min_throughput": 0.01},
+                     "min_throughput": 0.01, "spp": 16, "max_depth": 64, "rr_depth": 3},
         "adaptive": {"photons": true, "light": true, "aa": true, "order": 1,
                      "caustic": 5000, "global": 100000, "split": 2, "max_depth": 3,
                      "caustic_spread": 0, "aa_midpoints": false,
@@ -356,6 +356,7 @@ lights:
 TEST(SceneParse, ToString) {
     EXPECT_STREQ(apm::to_string(apm::Mode::Adaptive), "adaptive");
     EXPECT_STREQ(apm::to_string(apm::Mode::Conventional), "conventional");
+    EXPECT_STREQ(apm::to_string(apm::Mode::Reference), "reference");
     EXPECT_STREQ(apm::to_string(apm::MaterialType::Diffuse), "diffuse");
     EXPECT_STREQ(apm::to_string(apm::MaterialType::Mirror), "mirror");
     EXPECT_STREQ(apm::to_string(apm::MaterialType::Dielectric), "dielectric");
