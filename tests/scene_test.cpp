@@ -461,8 +461,9 @@ INSTANTIATE_TEST_SUITE_P(
                   "t.yaml:4:47: radius of sphere must be a finite number, got 'nan'"},
         ErrorCase{"UnknownEnumValue", minimal_plus("photons: {filter: gauss}\n"),
                   "t.yaml:7:19: photons.filter must be cone or none, got 'gauss'"},
-        ErrorCase{"UnknownMode", minimal_plus("mode: fast\n"),
-                  "t.yaml:7:7: mode must be adaptive or conventional, got 'fast'"},
+        ErrorCase{
+            "UnknownMode", minimal_plus("mode: fast\n"),
+            "t.yaml:7:7: mode must be adaptive, conventional or reference, got 'fast'"},
         ErrorCase{"NegativeSeed", minimal_plus("seed: -1\n"),
                   "t.yaml:7:7: seed must be an integer in [0, 4294967295], got -1"},
         ErrorCase{"SectionNotAMap", minimal_plus("camera: [0, 0, 5]\n"),

@@ -201,8 +201,8 @@ TEST_F(ViewerEngine, InspectReportsTheEXRsChannels) {
                           "," + std::to_string(y));
     ASSERT_EQ(r.code, 0) << r.err;
     nlohmann::json j = nlohmann::json::parse(r.out);
-    ASSERT_EQ(img.channels.size(), 17u);
-    for (int c = 0; c < 17; ++c) {
+    ASSERT_EQ(img.channels.size(), 20u);
+    for (int c = 0; c < 20; ++c) {
         const std::string& name = img.channels[c];
         float want = img.at(x, y, c);
         ASSERT_TRUE(j["layers"].contains(name)) << name;
