@@ -162,12 +162,10 @@ __kernel void Eye_Trace(__global const BvhNode* nodes, __global const Prim* prim
         ray.tmax = INFINITY;
         Hit h = Bvh_Traverse(s, &ray, false);
         if (h.prim < 0) continue;  // black background
-        __global const Prim* p = prims + h.prim;
-        __global const Material* m = materials + p->material;
-        float3 xh = ray.o + h.t * ray.d;
-        float3 ng = Prim_Normal(p, xh);
-        bool front = dot(ng, ray.d) < 0.0f;
-        float3 n = front ? ng : -ng;
+        SurfaceHit sh = Surface_At(s, materials, &ray, h);
+        __global const Material* m = sh.m;
+        float3 xh = sh.x, n = sh.n;
+        bool front = sh.front;
         if (m->type == APM_MAT_EMITTER) {
             if (front) emitted += br.throughput * F3(m->color0);
             continue;
@@ -176,7 +174,7 @@ __kernel void Eye_Trace(__global const BvhNode* nodes, __global const Prim* prim
             if (count < params.max_hits) {
                 HitRecord r;
                 r.position = ToFloat3(xh + n * params.ray_epsilon);
-                r.material = p->material;
+                r.material = prims[h.prim].material;
                 r.normal = ToFloat3(n);
                 r.pixel = pixel;
                 r.weight = ToFloat3(br.throughput);

@@ -128,12 +128,10 @@ APM_INLINE PT_Sample PT_Path(SceneRef s, __global const Material* materials,
     for (int bounce = 0;; ++bounce) {
         Hit h = Bvh_Traverse(s, &ray, false);
         if (h.prim < 0) break;  // black background
-        __global const Prim* p = s.prims + h.prim;
-        __global const Material* m = materials + p->material;
-        float3 xh = ray.o + h.t * ray.d;
-        float3 ng = Prim_Normal(p, xh);
-        bool front = dot(ng, ray.d) < 0.0f;
-        float3 n = front ? ng : -ng;
+        SurfaceHit sh = Surface_At(s, materials, &ray, h);
+        __global const Material* m = sh.m;
+        float3 xh = sh.x, n = sh.n;
+        bool front = sh.front;
         if (m->type == APM_MAT_EMITTER) {
             // Lights are one-sided and absorb, as in eye_trace.cl and photon_trace.cl.
             if (front) {

@@ -107,4 +107,24 @@ APM_INLINE Hit Bvh_Traverse(SceneRef s, const Ray* ray, bool any_hit) {
     return w.hit;
 }
 
+// ---- A closest hit as shading sees it ----
+typedef struct SurfaceHit {
+    float3 x;    // the hit point
+    float3 n;    // unit geometric normal, flipped to face the incoming ray
+    bool front;  // the ray arrived on the geometric normal's side
+    __global const Material* m;
+} SurfaceHit;
+
+APM_INLINE SurfaceHit Surface_At(SceneRef s, __global const Material* materials,
+                                 const Ray* ray, Hit h) {
+    SurfaceHit sh;
+    __global const Prim* p = s.prims + h.prim;
+    sh.m = materials + p->material;
+    sh.x = ray->o + h.t * ray->d;
+    float3 ng = Prim_Normal(p, sh.x);
+    sh.front = dot(ng, ray->d) < 0.0f;
+    sh.n = sh.front ? ng : -ng;
+    return sh;
+}
+
 #endif  // APM_BVH_H
