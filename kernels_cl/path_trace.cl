@@ -130,11 +130,9 @@ APM_INLINE PT_Sample PT_Path(SceneRef s, __global const Material* materials,
         if (h.prim < 0) break;  // black background
         SurfaceHit sh = Surface_At(s, materials, &ray, h);
         __global const Material* m = sh.m;
-        float3 xh = sh.x, n = sh.n;
-        bool front = sh.front;
         if (m->type == APM_MAT_EMITTER) {
             // Lights are one-sided and absorb, as in eye_trace.cl and photon_trace.cl.
-            if (front) {
+            if (sh.front) {
                 float w = 1.0f;
                 if (pdf_bsdf > 0.0f) {
                     __global const Light* l = lights + m->light;
@@ -151,25 +149,26 @@ APM_INLINE PT_Sample PT_Path(SceneRef s, __global const Material* materials,
         if (Material_IsSpecular(m->type)) {
             // One branch, chosen with the Fresnel probability: the tint alone weights it
             // (photon_trace.cl's specular step).
-            Specular sp = Specular_At(m, ray.d, n, front);
+            Specular sp = Specular_At(m, ray.d, sh.n, sh.front);
             bool refract = Rng_Next(rng) >= sp.fresnel;
             if (refract || m->type == APM_MAT_MIRROR) throughput *= F3(m->color0);
-            float3 d = refract ? Refract(ray.d, n, sp.eta) : Reflect(ray.d, n);
-            ray.o = PT_SpawnOrigin(xh, refract ? -n : n, eps);
+            float3 d = refract ? Refract(ray.d, sh.n, sp.eta) : Reflect(ray.d, sh.n);
+            ray.o = PT_SpawnOrigin(sh.x, refract ? -sh.n : sh.n, eps);
             ray.d = d;
             pdf_bsdf = 0.0f;
         } else {
             PT_Lobes lobes = PT_LobesOf(m);
             if (lobes.p_diffuse + lobes.p_glossy <= 0.0f) break;  // black
             for (int li = 0; li < num_lights; ++li)
-                out.radiance += throughput * PT_LightSample(s, lights + li, m, lobes, xh,
-                                                            n, wo, eps, rng, &out.shadow);
+                out.radiance +=
+                    throughput * PT_LightSample(s, lights + li, m, lobes, sh.x, sh.n, wo,
+                                                eps, rng, &out.shadow);
             float3 wi;
-            if (!PT_BsdfSample(m, lobes, n, wo, rng, &wi)) break;
-            pdf_bsdf = PT_BsdfPdf(m, lobes, n, wo, wi);
+            if (!PT_BsdfSample(m, lobes, sh.n, wo, rng, &wi)) break;
+            pdf_bsdf = PT_BsdfPdf(m, lobes, sh.n, wo, wi);
             if (pdf_bsdf <= 0.0f) break;
-            throughput *= Material_Brdf(m, n, wo, wi) * (dot(n, wi) / pdf_bsdf);
-            ray.o = PT_SpawnOrigin(xh, n, eps);
+            throughput *= Material_Brdf(m, sh.n, wo, wi) * (dot(sh.n, wi) / pdf_bsdf);
+            ray.o = PT_SpawnOrigin(sh.x, sh.n, eps);
             ray.d = wi;
         }
         // Russian roulette by throughput: unbiased, so no depth truncation is needed.
