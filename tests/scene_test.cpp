@@ -116,7 +116,7 @@ TEST(SceneDefaults, SettingsJsonHoldsEveryEffectiveSetting) {
         "photons": {"caustic": 25000, "global": 500000, "k": 100, "max_radius": 0.1,
                     "filter": "cone", "cone_k": 1.1, "max_bounces": 16},
         "sampling": {"light_samples": 64, "aa": 4, "max_specular_depth": 8,
-                     "min_throughput": 0.01},
+                     "min_throughput": 0.01, "spp": 16, "max_depth": 64, "rr_depth": 3},
         "adaptive": {"photons": true, "light": true, "aa": true, "order": 1,
                      "caustic": 5000, "global": 100000, "split": 2, "max_depth": 3,
                      "max_cells": 1000000, "caustic_spread": 0, "aa_midpoints": false,
@@ -356,6 +356,7 @@ lights:
 TEST(SceneParse, ToString) {
     EXPECT_STREQ(apm::to_string(apm::Mode::Adaptive), "adaptive");
     EXPECT_STREQ(apm::to_string(apm::Mode::Conventional), "conventional");
+    EXPECT_STREQ(apm::to_string(apm::Mode::Reference), "reference");
     EXPECT_STREQ(apm::to_string(apm::MaterialType::Diffuse), "diffuse");
     EXPECT_STREQ(apm::to_string(apm::MaterialType::Mirror), "mirror");
     EXPECT_STREQ(apm::to_string(apm::MaterialType::Dielectric), "dielectric");
@@ -460,8 +461,9 @@ INSTANTIATE_TEST_SUITE_P(
                   "t.yaml:4:47: radius of sphere must be a finite number, got 'nan'"},
         ErrorCase{"UnknownEnumValue", minimal_plus("photons: {filter: gauss}\n"),
                   "t.yaml:7:19: photons.filter must be cone or none, got 'gauss'"},
-        ErrorCase{"UnknownMode", minimal_plus("mode: fast\n"),
-                  "t.yaml:7:7: mode must be adaptive or conventional, got 'fast'"},
+        ErrorCase{
+            "UnknownMode", minimal_plus("mode: fast\n"),
+            "t.yaml:7:7: mode must be adaptive, conventional or reference, got 'fast'"},
         ErrorCase{"NegativeSeed", minimal_plus("seed: -1\n"),
                   "t.yaml:7:7: seed must be an integer in [0, 4294967295], got -1"},
         ErrorCase{"SectionNotAMap", minimal_plus("camera: [0, 0, 5]\n"),
