@@ -33,6 +33,7 @@ find_package(tinyobjloader REQUIRED)
 find_package(Threads REQUIRED)
 find_package(TBB REQUIRED)
 find_package(spdlog REQUIRED)
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)  # SHA-256 of the outputs
 find_path(NANOFLANN_INCLUDE_DIR nanoflann.hpp REQUIRED)
 
 add_subdirectory(kernels_cl)

@@ -28,7 +28,7 @@ target_link_libraries(apm_photon PUBLIC apm_scene apm_cl Threads::Threads PRIVAT
 
 apm_module(output)
 target_link_libraries(apm_output PUBLIC apm_scene PRIVATE PkgConfig::OIIO
-                      fmt::fmt)
+                      OpenSSL::Crypto fmt::fmt)
 
 apm_module(render)
 target_link_libraries(apm_render PUBLIC apm_scene apm_accel apm_cl apm_photon apm_output

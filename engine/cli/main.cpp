@@ -1,5 +1,6 @@
 // apm-engine: the command line (README.md, "Usage"). Every failure ends in one
-// "error: ..." line on stderr and a non-zero exit, with nothing half-written.
+// "error: ..." line on stderr and a non-zero exit, with nothing half-written and the
+// previous outputs as they were (docs/OUTPUTS.md, "Writing is atomic").
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
@@ -14,9 +15,12 @@
 
 #include "engine/cl/cl_context.h"
 #include "engine/cli/progress.h"
+#include "engine/cli/signals.h"
 #include "engine/cli/version.h"
 #include "engine/log/logging.h"
+#include "engine/output/output_set.h"
 #include "engine/output/writers.h"
+#include "engine/render/cancel.h"
 #include "engine/render/compile.h"
 #include "engine/render/render_plan.h"
 #include "engine/render/renderer.h"
@@ -62,42 +66,69 @@ void prepare_folder(const std::string& path) {
 int cmd_render(const CommonArgs& a, const OutputArgs& o, bool quiet, int threads) {
     // Every output name is checked before the scene is even read.
     std::vector<apm::ImageFormat> formats;
-    for (const std::string& image : o.images) formats.push_back(apm::image_format(image));
+    for (const std::string& image : o.images) {
+        apm::check_destination(image);
+        formats.push_back(apm::image_format(image));
+    }
     const apm::OutputPaths side = apm::OutputPaths::from_image(o.images.front());
     std::vector<std::string> files = o.images;
     if (o.stats) files.push_back(side.stats);
     if (o.dump_photons) files.push_back(side.photons);
+    for (const std::string& f : files) apm::check_destination(f);
     apm::ExrContents exr;
     exr.layers = apm::select_layers(o.layers);  // validated by the option's check
     apm::Scene scene = load(a);
-    for (const std::string& f : files) prepare_folder(f);
+    int stale = 0;
+    for (const std::string& f : files) {
+        prepare_folder(f);
+        stale += apm::remove_stale_temporaries(f);
+    }
+    if (stale > 0)
+        spdlog::info("removed {} temporaries of an earlier render that was killed",
+                     stale);
     const apm::RenderPlan plan = apm::make_plan(scene, threads);
     for (const auto& w : plan.warnings) spdlog::warn("{}", w);
     apm::cli::ProgressLine bar(!quiet && isatty(STDERR_FILENO));
     bar.update(-1, "device");
     apm::ClContext cl;
-    apm::RenderResult r = apm::render(
-        scene, plan, cl, [&](double f, const char* stage) { bar.update(f, stage); });
+    apm::cli::throw_if_interrupted();
+    apm::RenderResult r = apm::render(scene, plan, cl, [&](double f, const char* stage) {
+        apm::cli::throw_if_interrupted();
+        bar.update(f, stage);
+    });
     bar.update(-1, "output");
 
+    // The whole set goes to temporaries first and is renamed only when all are
+    // written; the stats name every other file's SHA-256 (a mixed set shows).
     auto t = std::chrono::steady_clock::now();
     exr.strings = {{"apm:version", APM_VERSION},
                    {"apm:settings", r.stats["settings"].dump()},
                    {"apm:plan", r.stats["plan"].dump()}};
     exr.camera = r.camera;
+    apm::OutputSet set;
     for (size_t i = 0; i < o.images.size(); ++i) {
+        apm::cli::throw_if_interrupted();
+        const apm::AtomicFile& file = set.add(o.images[i]);
         if (formats[i] == apm::ImageFormat::exr)
-            apm::write_exr(o.images[i], r.frame, exr);
+            apm::write_exr(file, r.frame, exr);
         else
-            apm::write_preview(o.images[i], formats[i], r.frame, scene.output.exposure);
+            apm::write_preview(file, formats[i], r.frame, scene.output.exposure);
     }
+    apm::cli::throw_if_interrupted();
     if (o.dump_photons)
-        apm::write_photon_dump(side.photons, r.caustic_photons, r.global_photons);
-    double output_s =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-    r.stats["time_s"]["output"] = output_s;
-    r.stats["time_s"]["total"] = r.stats["time_s"]["total"].get<double>() + output_s;
-    if (o.stats) apm::write_json(side.stats, r.stats);
+        apm::write_photon_dump(set.add(side.photons), r.caustic_photons,
+                               r.global_photons);
+    if (o.stats) {
+        r.stats["outputs"] =
+            set.manifest(std::filesystem::path(side.stats).parent_path().string());
+        double output_s =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+        r.stats["time_s"]["output"] = output_s;
+        r.stats["time_s"]["total"] = r.stats["time_s"]["total"].get<double>() + output_s;
+        apm::write_json(set.add(side.stats), r.stats);
+    }
+    apm::cli::throw_if_interrupted();
+    set.commit();  // from here on a signal changes nothing: the new set is whole
     bar.clear();
     const auto& s = r.stats;
     for (const auto& [stage, seconds] : s["time_s"].items())
@@ -158,8 +189,9 @@ constexpr const char* kUsage =
 
 }  // namespace
 
-// Exit codes: 0 success, 1 a failed render (bad scene, output or device: one "error:"
-// line), 2 a bad command line.
+// Exit codes (README.md, "Exit codes"): 0 success, 1 a failed render (bad scene,
+// output or device: one "error:" line), 2 a bad command line, 130 and 143 a render
+// stopped by SIGINT and SIGTERM ("error: interrupted").
 int main(int argc, char** argv) {
     apm::log::init_logging("info");
     if (argc < 2) {
@@ -265,8 +297,14 @@ int main(int argc, char** argv) {
     if (threads > 0)  // PoCL reads this when the platform is first opened
         setenv("POCL_MAX_PTHREAD_COUNT", std::to_string(threads).c_str(), 1);
     try {
-        if (render->parsed()) return cmd_render(args, outputs, quiet, threads);
+        if (render->parsed()) {
+            apm::cli::install_signal_handlers();
+            return cmd_render(args, outputs, quiet, threads);
+        }
         return cmd_info(args);
+    } catch (const apm::Interrupted& e) {
+        spdlog::error("{}", e.what());
+        return apm::cli::interrupted_exit_code();
     } catch (const apm::SceneError& e) {
         spdlog::error("{}", e.what());
     } catch (const apm::OutputError& e) {

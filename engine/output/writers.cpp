@@ -1,14 +1,14 @@
-// The files a render writes (docs/OUTPUTS.md), each through an AtomicFile: written
-// under a temporary name beside the destination, renamed into place when complete.
+// The files a render writes (docs/OUTPUTS.md), each to the temporary of an AtomicFile
+// (output_set.cpp): written beside the destination, renamed into place when complete.
 #include "engine/output/writers.h"
 
 #include <OpenImageIO/imageio.h>
 #include <fcntl.h>
 #include <fmt/format.h>
+#include <sys/statvfs.h>
 #include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
 #include <bit>
 #include <cctype>
 #include <cerrno>
@@ -25,6 +25,7 @@
 
 #include "engine/output/camera_matrices.h"
 #include "engine/output/layers.h"
+#include "engine/output/output_set.h"
 #include "engine/output/srgb.h"
 
 namespace apm {
@@ -80,13 +81,6 @@ bool read_photons(std::FILE* f, std::vector<abi::Photon>& p) {
            std::fread(p.data(), sizeof(abi::Photon), p.size(), f) == p.size();
 }
 
-// A process-wide counter makes temporary names unique between threads as well.
-std::atomic<unsigned> g_temp_counter{0};
-
-std::string unique_suffix() {
-    return fmt::format(".tmp.{}.{}", static_cast<long>(::getpid()), g_temp_counter++);
-}
-
 // OIIO messages may span lines; an OutputError is one line.
 std::string one_line(std::string s) {
     std::replace(s.begin(), s.end(), '\n', ' ');
@@ -98,20 +92,44 @@ std::string one_line(std::string s) {
     throw OutputError(fmt::format("cannot write {}: {}", path, one_line(reason)));
 }
 
-// Writes `path` through a temporary with stdio; `body` does the writing and returns
-// false on a short write.
-void write_file(const std::string& path, const std::function<bool(std::FILE*)>& body) {
-    AtomicFile file(path);
-    std::FILE* f = std::fopen(file.temp_path().c_str(), "wb");
-    if (!f) fail(path, std::strerror(errno));
+constexpr const char* kNoSpace = "no space left on device";
+
+// Whether the file system holding `file` has no block left. OIIO's messages need not
+// carry errno, so a failed write is named by the state it left: its temporary has
+// taken whatever space there was.
+// (A file system reporting no blocks at all, as some pseudo ones do, is not full.)
+bool file_system_full(const std::string& file) {
+    fs::path folder = fs::path(file).parent_path();
+    if (folder.empty()) folder = ".";
+    struct statvfs st {};
+    return ::statvfs(folder.c_str(), &st) == 0 && st.f_blocks > 0 && st.f_bfree == 0;
+}
+
+// A write of `to` that failed with `reason`: ENOSPC is named as such.
+[[noreturn]] void fail_io(const AtomicFile& to, const std::string& reason, int err = 0) {
+    if (err == ENOSPC || file_system_full(to.temp_path())) fail(to.path(), kNoSpace);
+    fail(to.path(), reason);
+}
+
+// A write that reported success but filled the file system: part of it may be
+// missing (a library's final flush unchecked), so it counts as failed.
+void check_not_full(const AtomicFile& to) {
+    if (file_system_full(to.temp_path())) fail(to.path(), kNoSpace);
+}
+
+// Writes the temporary of `to` with stdio; `body` does the writing and returns false
+// on a short write.
+void write_file(const AtomicFile& to, const std::function<bool(std::FILE*)>& body) {
+    std::FILE* f = std::fopen(to.temp_path().c_str(), "wb");
+    if (!f) fail_io(to, std::strerror(errno), errno);
     bool ok = body(f);
     int err = ok ? 0 : errno;
     if (std::fclose(f) != 0 && ok) {  // a full disk may only show at the final flush
         ok = false;
         err = errno;
     }
-    if (!ok) fail(path, err ? std::strerror(err) : "short write");
-    file.commit();
+    if (!ok) fail_io(to, err ? std::strerror(err) : "short write", err);
+    check_not_full(to);
 }
 
 void check_layer(const std::string& path, const std::vector<float>& v, size_t want,
@@ -121,21 +139,20 @@ void check_layer(const std::string& path, const std::vector<float>& v, size_t wa
                                v.size(), want));
 }
 
-// Writes one image with OIIO to the temporary of `path` and commits it.
-void write_image(const std::string& path, const char* format, const OIIO::ImageSpec& spec,
+// Writes one image with OIIO to the temporary of `to`.
+void write_image(const AtomicFile& to, const char* format, const OIIO::ImageSpec& spec,
                  const void* pixels) {
-    AtomicFile file(path);
     // The format is named explicitly: the temporary's name has no image extension.
     auto out = OIIO::ImageOutput::create(format);
-    if (!out) fail(path, OIIO::geterror());
-    if (!out->open(file.temp_path(), spec)) fail(path, out->geterror());
+    if (!out) fail(to.path(), OIIO::geterror());
+    if (!out->open(to.temp_path(), spec)) fail_io(to, out->geterror());
     if (!out->write_image(spec.format, pixels)) {
         std::string err = out->geterror();
         out->close();
-        fail(path, err);
+        fail_io(to, err);
     }
-    if (!out->close()) fail(path, out->geterror());
-    file.commit();
+    if (!out->close()) fail_io(to, out->geterror());
+    check_not_full(to);
 }
 
 }  // namespace
@@ -197,7 +214,19 @@ OutputPaths OutputPaths::from_exr(const std::string& exr_path) {
     return paths_of_stem(exr_path);
 }
 
+void check_destination(const std::string& path) {
+    if (path.empty()) throw OutputError("cannot write an output with an empty name");
+    std::error_code ec;
+    const fs::file_status st = fs::status(path, ec);  // through symbolic links
+    if (fs::is_directory(st))
+        throw OutputError(fmt::format("cannot write {}: is a folder", path));
+    if (fs::exists(st) && !fs::is_regular_file(st))
+        throw OutputError(fmt::format(
+            "cannot write {}: not a regular file (a device, FIFO or socket)", path));
+}
+
 void check_writable(const std::string& path) {
+    check_destination(path);
     fs::path folder = fs::path(path).parent_path();
     if (folder.empty()) folder = ".";
     const std::string name = folder.string();
@@ -207,10 +236,9 @@ void check_writable(const std::string& path) {
         throw OutputError(fmt::format("cannot write to {}: no such folder", name));
     if (!fs::is_directory(st))
         throw OutputError(fmt::format("cannot write to {}: not a folder", name));
-    if (fs::is_directory(fs::status(path, ec)))
-        throw OutputError(fmt::format("cannot write {}: is a folder", path));
-    // Permissions alone do not tell (root, read-only mounts): create and remove a file.
-    const std::string probe = (folder / (".apm-write-check" + unique_suffix())).string();
+    // Permissions alone do not tell (root, read-only mounts): create and remove a file,
+    // under the temporaries' pattern so that a kill here leaves nothing unexplained.
+    const std::string probe = temporary_name(path);
     int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0600);
     if (fd < 0)
         throw OutputError(
@@ -219,26 +247,10 @@ void check_writable(const std::string& path) {
     ::unlink(probe.c_str());
 }
 
-// ---- AtomicFile ----
-
-AtomicFile::AtomicFile(std::string path) : path_(std::move(path)) {
-    temp_ = path_ + unique_suffix();
-}
-
-AtomicFile::~AtomicFile() {
-    if (!committed_) std::remove(temp_.c_str());  // may not exist: nothing to do then
-}
-
-void AtomicFile::commit() {
-    if (committed_) return;
-    // rename() within one folder replaces the destination atomically (POSIX).
-    if (std::rename(temp_.c_str(), path_.c_str()) != 0) fail(path_, std::strerror(errno));
-    committed_ = true;
-}
-
 // ---- Images ----
 
-void write_exr(const std::string& path, const Frame& frame, const ExrContents& contents) {
+void write_exr(const AtomicFile& to, const Frame& frame, const ExrContents& contents) {
+    const std::string& path = to.path();
     if (frame.width <= 0 || frame.height <= 0)
         throw OutputError(fmt::format("cannot write {}: empty frame", path));
     if (contents.layers.empty()) fail(path, "no layers chosen");
@@ -267,11 +279,12 @@ void write_exr(const std::string& path, const Frame& frame, const ExrContents& c
         spec.attribute("worldToCamera", OIIO::TypeDesc::TypeMatrix44, w2c.data());
         spec.attribute("worldToNDC", OIIO::TypeDesc::TypeMatrix44, w2n.data());
     }
-    write_image(path, "exr", spec, pixels.data());
+    write_image(to, "exr", spec, pixels.data());
 }
 
-void write_preview(const std::string& path, ImageFormat format, const Frame& frame,
+void write_preview(const AtomicFile& to, ImageFormat format, const Frame& frame,
                    float exposure) {
+    const std::string& path = to.path();
     if (format == ImageFormat::exr) fail(path, "a preview is PNG or JPEG");
     if (frame.width <= 0 || frame.height <= 0)
         throw OutputError(fmt::format("cannot write {}: empty frame", path));
@@ -285,27 +298,27 @@ void write_preview(const std::string& path, ImageFormat format, const Frame& fra
     OIIO::ImageSpec spec(frame.width, frame.height, 3, OIIO::TypeDesc::UINT8);
     spec.attribute("oiio:ColorSpace", "sRGB");
     if (format == ImageFormat::jpeg) spec.attribute("compression", "jpeg:95");
-    write_image(path, format == ImageFormat::png ? "png" : "jpeg", spec, pixels.data());
+    write_image(to, format == ImageFormat::png ? "png" : "jpeg", spec, pixels.data());
 }
 
 // ---- JSON and the photon dump ----
 
-void write_json(const std::string& path, const nlohmann::json& value) {
+void write_json(const AtomicFile& to, const nlohmann::json& value) {
     std::string text;
     try {
         text = value.dump(2) + "\n";
     } catch (const nlohmann::json::exception& e) {
-        throw OutputError(fmt::format("cannot write {}: {}", path, one_line(e.what())));
+        fail(to.path(), e.what());
     }
-    write_file(path, [&](std::FILE* f) {
+    write_file(to, [&](std::FILE* f) {
         return std::fwrite(text.data(), 1, text.size(), f) == text.size();
     });
 }
 
-void write_photon_dump(const std::string& path, const std::vector<abi::Photon>& caustic,
+void write_photon_dump(const AtomicFile& to, const std::vector<abi::Photon>& caustic,
                        const std::vector<abi::Photon>& global) {
     const std::string header = ply_header(caustic.size(), global.size());
-    write_file(path, [&](std::FILE* f) {
+    write_file(to, [&](std::FILE* f) {
         return std::fwrite(header.data(), 1, header.size(), f) == header.size() &&
                write_photons(f, caustic) && write_photons(f, global);
     });

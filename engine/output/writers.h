@@ -1,5 +1,6 @@
 // Everything a render writes, each file written to a temporary name beside its
-// destination and renamed into place only when complete (never a truncated file).
+// destination and renamed into place only when complete (never a truncated file); a
+// render's files together go through an OutputSet (output_set.h).
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -37,25 +38,42 @@ struct OutputPaths {
     static OutputPaths from_exr(const std::string& exr_path);
 };
 
-// Throws OutputError if the folder of `path` does not exist or is not writable, so
-// that a render fails before doing any work (leaves nothing behind).
+// Throws OutputError unless `path` can be a destination: not empty, and not an
+// existing folder, device, FIFO or socket (only a regular file is replaced).
+void check_destination(const std::string& path);
+// check_destination, and throws OutputError if the folder of `path` does not exist or
+// is not writable, so that a render fails before doing any work (leaves nothing
+// behind).
 void check_writable(const std::string& path);
 
-// A file written under a temporary name and renamed onto its path by commit();
-// destroyed uncommitted, it removes the temporary.
+// A file written under a temporary name (temporary_name, output_set.h) and renamed
+// onto its path by commit(); destroyed uncommitted, it removes the temporary. Until
+// then a signal handler can remove it too (remove_registered_temporaries).
 class AtomicFile {
   public:
     explicit AtomicFile(std::string path);
     ~AtomicFile();
     AtomicFile(const AtomicFile&) = delete;
     AtomicFile& operator=(const AtomicFile&) = delete;
+    const std::string& path() const { return path_; }
     const std::string& temp_path() const { return temp_; }
     void commit();
 
   private:
     std::string path_, temp_;
+    int slot_ = -1;  // in the signal handler's registry
     bool committed_ = false;
 };
+
+// Each writer below writes the temporary of an AtomicFile (its messages name the
+// destination); the overload taking a path writes that file alone, atomically. A
+// failed write says "no space left on device" when the file system is full.
+template <typename Write>
+void write_atomically(const std::string& path, Write write) {
+    AtomicFile file(path);
+    write(file);
+    file.commit();
+}
 
 // What an EXR holds besides the pixels: the layers to write (kFrameLayers order) and
 // header attributes (docs/OUTPUTS.md, "Header").
@@ -67,22 +85,40 @@ struct ExrContents {
 
 // Multi-layer EXR, 32-bit float: the chosen channels of kFrameLayers
 // (engine/output/layers.h).
-void write_exr(const std::string& path, const Frame& frame,
+void write_exr(const AtomicFile& to, const Frame& frame,
                const ExrContents& contents = {});
+inline void write_exr(const std::string& path, const Frame& frame,
+                      const ExrContents& contents = {}) {
+    write_atomically(path, [&](const AtomicFile& f) { write_exr(f, frame, contents); });
+}
 // Tone-mapped 8-bit sRGB image of the beauty layer (scaled by 2^exposure, clamped), as
 // PNG or JPEG (quality 95).
-void write_preview(const std::string& path, ImageFormat format, const Frame& frame,
+void write_preview(const AtomicFile& to, ImageFormat format, const Frame& frame,
                    float exposure);
+inline void write_preview(const std::string& path, ImageFormat format, const Frame& frame,
+                          float exposure) {
+    write_atomically(
+        path, [&](const AtomicFile& f) { write_preview(f, format, frame, exposure); });
+}
 inline void write_png_preview(const std::string& path, const Frame& frame,
                               float exposure) {
     write_preview(path, ImageFormat::png, frame, exposure);
 }
-void write_json(const std::string& path, const nlohmann::json& value);
+void write_json(const AtomicFile& to, const nlohmann::json& value);
+inline void write_json(const std::string& path, const nlohmann::json& value) {
+    write_atomically(path, [&](const AtomicFile& f) { write_json(f, value); });
+}
 // The photon dump (docs/OUTPUTS.md): a binary little-endian PLY point cloud, one
 // vertex per photon (x y z, normal_oct, power_r power_g power_b, info: the abi::Photon
 // record), the caustic map's first; header comments give the two maps' counts.
-void write_photon_dump(const std::string& path, const std::vector<abi::Photon>& caustic,
+void write_photon_dump(const AtomicFile& to, const std::vector<abi::Photon>& caustic,
                        const std::vector<abi::Photon>& global);
+inline void write_photon_dump(const std::string& path,
+                              const std::vector<abi::Photon>& caustic,
+                              const std::vector<abi::Photon>& global) {
+    write_atomically(path,
+                     [&](const AtomicFile& f) { write_photon_dump(f, caustic, global); });
+}
 // Reads a dump this engine wrote (the viewer, the tests); throws OutputError on any
 // other file.
 void read_photon_dump(const std::string& path, std::vector<abi::Photon>& caustic,

@@ -1,0 +1,57 @@
+// All the files of one render as one set (docs/OUTPUTS.md, "Writing is atomic"): each
+// is written to a temporary beside its destination, and only when every one is
+// written are they renamed onto their names. A failure or a signal before that leaves
+// the previous set whole and, once the temporaries are removed, no trace.
+#pragma once
+
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "engine/output/writers.h"
+
+namespace apm {
+
+class OutputSet {
+  public:
+    OutputSet() = default;
+    ~OutputSet();  // removes the temporaries unless committed
+    OutputSet(const OutputSet&) = delete;
+    OutputSet& operator=(const OutputSet&) = delete;
+
+    // A new member of the set, to be written through its temporary (the writers of
+    // writers.h that take an AtomicFile). Throws OutputError if `path` is in the set.
+    AtomicFile& add(const std::string& path);
+    // Every member written so far: path relative to `folder` -> {"sha256", "bytes"} of
+    // its temporary, for the stats' "outputs" (the viewer's mixed-set check).
+    nlohmann::json manifest(const std::string& folder) const;
+    // Renames every temporary onto its name, in the order added. The second of two
+    // signals waits for it (remove_registered_temporaries), so a set is never cut
+    // in the middle by this process's own signal handling.
+    void commit();
+
+  private:
+    std::vector<std::unique_ptr<AtomicFile>> files_;
+};
+
+// SHA-256 of a file's bytes as 64 lower-case hex digits (OpenSSL); throws OutputError.
+std::string sha256_file(const std::string& path);
+
+// The temporary names of `path`: ".NAME.apm-tmp.PID.N" in the same folder, hidden and
+// recognisable, so that stale ones (a render killed with SIGKILL) can be found again.
+std::string temporary_name(const std::string& path);
+
+// Removes the temporaries of `path` left by a process that no longer runs: a PID that
+// is not alive, or alive but started after the temporary was last written (the PID
+// was reused). A running render's temporaries are left alone. Returns the number
+// removed.
+int remove_stale_temporaries(const std::string& path);
+
+// ---- For a signal handler (async-signal-safe) ----
+
+// Unlinks every temporary of this process not yet renamed (AtomicFile registers its
+// own); returns false, removing nothing, while an OutputSet is committing.
+bool remove_registered_temporaries() noexcept;
+
+}  // namespace apm
