@@ -1,18 +1,25 @@
 // Output files: EXR layers read back with OIIO, PNG tone mapping against an
 // independent sRGB computation, atomic writes, the JSON and photon dump formats.
 #include <OpenImageIO/imageio.h>
+#include <fcntl.h>
+#include <fmt/format.h>
 #include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <array>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <random>
 #include <set>
 #include <sstream>
 
 #include "engine/output/layers.h"
+#include "engine/output/output_set.h"
 #include "engine/output/srgb.h"
 #include "engine/output/writers.h"
 #include "tests/support/files.h"
@@ -496,6 +503,168 @@ TEST(AtomicFile, CommitReplacesDestination) {
     }
     EXPECT_EQ(read_file(path), "new");
     EXPECT_EQ(dir.entries(), std::set<std::string>{"a.bin"});
+}
+
+// ---- Output sets ----
+
+TEST(OutputSet, TemporariesAreHiddenAndNamedAfterTheirFile) {
+    TempDir dir;
+    AtomicFile file(dir.file("x.exr"));
+    const std::string name = fs::path(file.temp_path()).filename();
+    const std::string want = ".x.exr.apm-tmp." + std::to_string(::getpid()) + ".";
+    EXPECT_EQ(name.rfind(want, 0), 0u) << name;
+    EXPECT_EQ(fs::path(file.temp_path()).parent_path(), dir.path());
+}
+
+TEST(OutputSet, CommitRenamesEveryFileAndFailureKeepsThePreviousSet) {
+    TempDir dir;
+    const std::string exr = dir.file("x.exr"), json = dir.file("x.stats.json");
+    {
+        OutputSet set;
+        write_exr(set.add(exr), random_frame(3, 2, 1));
+        write_json(set.add(json), {{"run", 1}});
+        EXPECT_EQ(dir.entries().size(), 2u);  // the temporaries only
+        EXPECT_FALSE(fs::exists(exr));
+        set.commit();
+    }
+    EXPECT_EQ(dir.entries(), (std::set<std::string>{"x.exr", "x.stats.json"}));
+    const std::string old_exr = read_file(exr), old_json = read_file(json);
+    {
+        // The second write fails (a bad frame): nothing of this set is renamed.
+        OutputSet set;
+        write_json(set.add(json), {{"run", 2}});
+        Frame bad = random_frame(3, 2, 2);
+        bad.caustic.pop_back();
+        EXPECT_THROW(write_exr(set.add(exr), bad), OutputError);
+        EXPECT_THROW(set.add(dir.file("./x.exr")), OutputError);  // named twice
+    }
+    EXPECT_EQ(read_file(exr), old_exr);
+    EXPECT_EQ(read_file(json), old_json);
+    EXPECT_EQ(dir.entries(), (std::set<std::string>{"x.exr", "x.stats.json"}));
+}
+
+TEST(OutputSet, ManifestHashesEachFileAndFindsAMixedSet) {
+    // FIPS 180-2's example: SHA-256("abc").
+    TempDir dir;
+    EXPECT_EQ(sha256_file(dir.write("abc", "abc")),
+              "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+    EXPECT_THROW(sha256_file(dir.file("missing")), OutputError);
+    auto render = [&](uint32_t seed) {
+        OutputSet set;
+        write_exr(set.add(dir.file("x.exr")), random_frame(4, 4, seed));
+        nlohmann::json stats = {{"outputs", set.manifest(dir.str())}};
+        write_json(set.add(dir.file("x.stats.json")), stats);
+        set.commit();
+        return stats;
+    };
+    const nlohmann::json first = render(1);
+    ASSERT_TRUE(first["outputs"].contains("x.exr")) << first.dump();
+    EXPECT_EQ(first["outputs"]["x.exr"]["sha256"], sha256_file(dir.file("x.exr")));
+    EXPECT_EQ(first["outputs"]["x.exr"]["bytes"], fs::file_size(dir.file("x.exr")));
+    EXPECT_TRUE(mismatched_outputs(first, dir.file("x.stats.json")).empty());
+    const std::string first_exr = read_file(dir.file("x.exr"));
+    render(2);
+    // The first render's EXR beside the second's stats: a mixed set.
+    dir.write("x.exr", first_exr);
+    const auto stats = nlohmann::json::parse(read_file(dir.file("x.stats.json")));
+    EXPECT_EQ(mismatched_outputs(stats, dir.file("x.stats.json")),
+              std::vector<std::string>{dir.file("x.exr")});
+}
+
+// A PID that is certainly not alive: a child that has exited and been reaped.
+long dead_pid() {
+    pid_t child = ::fork();
+    if (child == 0) ::_exit(0);
+    ::waitpid(child, nullptr, 0);
+    return child;
+}
+
+TEST(OutputSet, StaleTemporariesOfTheSameNameAreRemoved) {
+    TempDir dir;
+    const long dead = dead_pid(), me = ::getpid();
+    auto temp = [&](const std::string& file, long pid) {
+        return dir.write(fmt::format(".{}.apm-tmp.{}.0", file, pid), "partial");
+    };
+    temp("x.exr", dead);                         // its process is gone: stale
+    const std::string live = temp("x.exr", me);  // a running render's: kept
+    const std::string reused = dir.write(fmt::format(".x.exr.apm-tmp.{}.1", me), "old");
+    // Written an hour before this process started: the PID was another's.
+    const timespec hour_ago[2] = {{::time(nullptr) - 3600 * 24, 0},
+                                  {::time(nullptr) - 3600 * 24, 0}};
+    ASSERT_EQ(::utimensat(AT_FDCWD, reused.c_str(), hour_ago, 0), 0);
+    temp("y.exr", dead);                                     // another output's
+    dir.write(fmt::format(".x.exr.apm-tmp.{}", dead), "?");  // not the pattern
+    dir.write("x.exr", "the previous render");
+    EXPECT_EQ(remove_stale_temporaries(dir.file("x.exr")), 2);
+    EXPECT_EQ(dir.entries(),
+              (std::set<std::string>{"x.exr", fs::path(live).filename(),
+                                     fmt::format(".y.exr.apm-tmp.{}.0", dead),
+                                     fmt::format(".x.exr.apm-tmp.{}", dead)}));
+    EXPECT_EQ(read_file(dir.file("x.exr")), "the previous render");
+}
+
+TEST(OutputSet, ASignalHandlerRemovesTheRegisteredTemporaries) {
+    TempDir dir;
+    // In a child: the registry is left claimed, as it is just before _exit.
+    auto child = [&] {
+        AtomicFile exr(dir.file("x.exr"));
+        AtomicFile stats(dir.file("x.stats.json"));
+        std::ofstream(exr.temp_path()) << "half";
+        std::ofstream(stats.temp_path()) << "half";
+        const bool removed = remove_registered_temporaries();
+        std::_Exit(removed && dir.entries().empty() ? 0 : 1);
+    };
+    EXPECT_EXIT(child(), ::testing::ExitedWithCode(0), "");
+    EXPECT_TRUE(dir.entries().empty());
+}
+
+TEST(CheckWritable, RefusesEmptyNamesFoldersAndSpecialFiles) {
+    TempDir dir;
+    auto message = [](const std::string& path) {
+        try {
+            check_writable(path);
+        } catch (const OutputError& e) {
+            return std::string(e.what());
+        }
+        return std::string("accepted");
+    };
+    EXPECT_EQ(message(""), "cannot write an output with an empty name");
+    fs::create_directories(dir.file("x.png"));
+    EXPECT_EQ(message(dir.file("x.png")),
+              "cannot write " + dir.file("x.png") + ": is a folder");
+    EXPECT_EQ(message("/dev/null"),
+              "cannot write /dev/null: not a regular file (a device, FIFO or socket)");
+    ASSERT_EQ(::mkfifo(dir.file("fifo.exr").c_str(), 0600), 0);
+    EXPECT_NE(message(dir.file("fifo.exr")).find("not a regular file"),
+              std::string::npos);
+    fs::create_symlink("/dev/null", dir.file("link.exr"));  // followed
+    EXPECT_NE(message(dir.file("link.exr")).find("not a regular file"),
+              std::string::npos);
+    dir.write("old.exr", "x");
+    EXPECT_EQ(message(dir.file("old.exr")), "accepted");  // a regular file is replaced
+}
+
+TEST(Writers, AFullFileSystemIsNamedAndLeavesNothing) {
+    test::SmallFileSystem small(64 * 1024);
+    if (!small.mounted()) GTEST_SKIP() << "cannot mount a tmpfs here (needs root)";
+    const TempDir& dir = small.dir();
+    const std::string exr = dir.file("x.exr"), dump = dir.file("x.photons.ply");
+    dir.write("x.exr", "previous");
+    for (const auto& [path, write] :
+         std::vector<std::pair<std::string, std::function<void()>>>{
+             {exr, [&] { write_exr(exr, random_frame(64, 64, 3)); }},
+             {dump,
+              [&] { write_photon_dump(dump, std::vector<abi::Photon>(4096), {}); }}}) {
+        try {
+            write();
+            ADD_FAILURE() << "no error for " << path;
+        } catch (const OutputError& e) {
+            EXPECT_EQ(std::string(e.what()),
+                      "cannot write " + path + ": no space left on device");
+        }
+    }
+    EXPECT_EQ(dir.entries(), std::set<std::string>{"x.exr"});
+    EXPECT_EQ(read_file(exr), "previous");
 }
 
 TEST(Writers, MissingFolderThrowsAndLeavesNothing) {

@@ -227,6 +227,23 @@ void OutputSet::commit() {
     for (auto& f : files_) f->commit();
 }
 
+std::vector<std::string> mismatched_outputs(const nlohmann::json& stats,
+                                            const std::string& stats_path) {
+    std::vector<std::string> out;
+    auto it = stats.find("outputs");
+    if (it == stats.end() || !it->is_object()) return out;
+    const fs::path folder = fs::path(stats_path).parent_path();
+    for (const auto& [name, entry] : it->items()) {
+        const fs::path file = folder / name;
+        std::error_code ec;
+        if (!fs::is_regular_file(file, ec) || !entry.is_object() ||
+            !entry.contains("sha256"))
+            continue;
+        if (entry["sha256"] != sha256_file(file.string())) out.push_back(file.string());
+    }
+    return out;
+}
+
 // ---- SHA-256 ----
 
 std::string sha256_file(const std::string& path) {

@@ -35,6 +35,12 @@ class OutputSet {
     std::vector<std::unique_ptr<AtomicFile>> files_;
 };
 
+// The files named in the "outputs" of the stats at `stats_path` (manifest) whose bytes
+// now differ from the recorded ones: a mixed set (one file from another render), or
+// a file changed since. Files absent now are not listed.
+std::vector<std::string> mismatched_outputs(const nlohmann::json& stats,
+                                            const std::string& stats_path);
+
 // SHA-256 of a file's bytes as 64 lower-case hex digits (OpenSSL); throws OutputError.
 std::string sha256_file(const std::string& path);
 

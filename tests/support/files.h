@@ -2,6 +2,7 @@
 #pragma once
 
 #include <gtest/gtest.h>
+#include <sys/mount.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -57,6 +58,27 @@ class TempDir {
     }
 
     std::filesystem::path path_;
+};
+
+// A TempDir with a tmpfs of `bytes` mounted on it, for full-disk tests; mounted() is
+// false where this process may not mount (not root, or no CAP_SYS_ADMIN).
+class SmallFileSystem {
+  public:
+    explicit SmallFileSystem(size_t bytes) {
+        const std::string options = "size=" + std::to_string(bytes);
+        mounted_ = ::mount("tmpfs", dir_.str().c_str(), "tmpfs", 0, options.c_str()) == 0;
+    }
+    ~SmallFileSystem() {
+        if (mounted_) ::umount(dir_.str().c_str());
+    }
+    SmallFileSystem(const SmallFileSystem&) = delete;
+    SmallFileSystem& operator=(const SmallFileSystem&) = delete;
+    bool mounted() const { return mounted_; }
+    const TempDir& dir() const { return dir_; }
+
+  private:
+    TempDir dir_;
+    bool mounted_ = false;
 };
 
 inline std::string read_file(const std::filesystem::path& path) {

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "engine/output/output_set.h"
 #include "engine/output/writers.h"
 #include "engine/photon/photon_map.h"
 
@@ -193,6 +194,16 @@ RenderData load_render(const std::string& exr_path) {
         d.warnings.push_back("no " + paths.stats +
                              " (no stats, sample counts or camera)");
     }
+    if (d.has_stats()) {
+        try {
+            for (const std::string& f : mismatched_outputs(d.stats, paths.stats))
+                d.warnings.push_back(fmt::format(
+                    "mixed set: {} is not the file {} describes (its SHA-256 differs)", f,
+                    paths.stats));
+        } catch (const OutputError& e) {
+            d.warnings.push_back(e.what());
+        }
+    }
 
     if (fs::exists(paths.photons, ec)) {
         try {
@@ -215,10 +226,14 @@ void save_render(RenderData& d, const std::string& exr_path) {
     float exposure = 0;
     if (const nlohmann::json* e = d.setting("output.exposure"); e && e->is_number())
         exposure = e->get<float>();
-    write_exr(paths.exr, d.frame);
-    write_png_preview(paths.png, d.frame, exposure);
-    write_photon_dump(paths.photons, d.caustic, d.global);
-    write_json(paths.stats, d.has_stats() ? d.stats : nlohmann::json::object());
+    OutputSet set;  // as the engine writes a render: whole or not at all
+    write_exr(set.add(paths.exr), d.frame);
+    write_preview(set.add(paths.png), ImageFormat::png, d.frame, exposure);
+    write_photon_dump(set.add(paths.photons), d.caustic, d.global);
+    nlohmann::json stats = d.has_stats() ? d.stats : nlohmann::json::object();
+    stats["outputs"] = set.manifest(fs::path(paths.stats).parent_path().string());
+    write_json(set.add(paths.stats), stats);
+    set.commit();
     d.exr_path = paths.exr;
     d.label = fs::path(paths.exr).filename().string();
 }
