@@ -2,15 +2,19 @@
 // handling of bad input (one "error:" line, non-zero exit, nothing written).
 #include <fmt/format.h>
 #include <gtest/gtest.h>
+#include <signal.h>
 
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <thread>
 
 #include "engine/output/srgb.h"
 #include "engine/output/writers.h"
@@ -451,5 +455,132 @@ TEST(CliOutputs, ExrHeaderPhotonDumpAndStatsAgree) {
     EXPECT_GT(in_front, 100);
     EXPECT_LT(in_front, checked);  // photons behind the camera too: both sides tested
 }
+
+}  // namespace
+
+// ---- Output sets, signals and refused destinations (docs/OUTPUTS.md) ----
+
+namespace {
+
+const char* kTinyRender =
+    "--set image.width=24 --set image.height=36 --set adaptive.global=1000 "
+    "--set adaptive.caustic=100 --set sampling.light_samples=4 --set sampling.aa=2 "
+    "--quiet";
+// About 1-3 s on two shared cores: long enough to be interrupted mid-way.
+const char* kSlowRender =
+    "--set image.width=160 --set image.height=240 --set adaptive.global=200000 "
+    "--quiet";
+
+// Every file of a folder and its bytes: "the previous set stays byte-identical".
+std::map<std::string, std::string> snapshot(const TempDir& dir) {
+    std::map<std::string, std::string> files;
+    for (const std::string& name : dir.entries()) files[name] = read_file(dir.file(name));
+    return files;
+}
+
+// A good set in `dir`: x.exr, x.png, x.stats.json.
+void render_previous_set(const TempDir& dir) {
+    CliRun r = run(fmt::format("render scenes/cornell.yaml {} -o {} -o {}", kTinyRender,
+                               dir.file("x.exr"), dir.file("x.png")));
+    ASSERT_EQ(r.code, 0) << r.err;
+    ASSERT_EQ(dir.entries(), (std::set<std::string>{"x.exr", "x.png", "x.stats.json"}));
+}
+
+TEST(CliOutputSets, EmptyNameDeviceAndFolderAreRefusedBeforeTheRender) {
+    TempDir d;
+    render_previous_set(d);
+    const auto before = snapshot(d);
+    fs::create_directories(d.file("y.png"));
+    const std::string folder = d.file("y.png");
+    for (const auto& [args, message] : std::vector<std::pair<std::string, std::string>>{
+             {"-o ''", "error: cannot write an output with an empty name\n"},
+             {"-o /dev/null",
+              "error: cannot write /dev/null: not a regular file (a device, FIFO or "
+              "socket)\n"},
+             {fmt::format("-o {} -o {}", d.file("x.exr"), folder),
+              "error: cannot write " + folder + ": is a folder\n"}}) {
+        // No such scene: the outputs are refused before the scene is even read.
+        CliRun r = run("render scenes/no_such_scene.yaml " + args);
+        EXPECT_EQ(r.code, 1) << args;
+        EXPECT_EQ(r.err, message) << args;
+    }
+    fs::remove(folder);
+    EXPECT_EQ(snapshot(d), before);
+}
+
+TEST(CliOutputSets, StatsRecordTheSha256OfEveryOtherFile) {
+    TempDir d;
+    CliRun r = run(fmt::format("render scenes/cornell.yaml {} -o {} -o {} --dump-photons",
+                               kTinyRender, d.file("x.exr"), d.file("x.png")));
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto stats = nlohmann::json::parse(read_file(d.file("x.stats.json")));
+    ASSERT_EQ(stats["outputs"].size(), 3u) << stats["outputs"].dump();
+    for (const char* name : {"x.exr", "x.png", "x.photons.ply"}) {
+        // sha256sum: an implementation other than the engine's.
+        CliRun sum = apm::test::run("sha256sum '" + d.file(name) + "'");
+        ASSERT_EQ(sum.code, 0) << sum.err;
+        EXPECT_EQ(stats["outputs"][name]["sha256"].get<std::string>(),
+                  sum.out.substr(0, 64))
+            << name;
+        EXPECT_EQ(stats["outputs"][name]["bytes"].get<uintmax_t>(),
+                  fs::file_size(d.file(name)));
+    }
+}
+
+TEST(CliOutputSets, StaleTemporariesAreRemovedByTheNextRender) {
+    TempDir d;
+    render_previous_set(d);
+    // A render killed with SIGKILL leaves temporaries under its (now dead) PID.
+    apm::test::Background killed(apm::test::engine_command("--version"));
+    const long dead = killed.pid();
+    ASSERT_EQ(killed.wait().code, 0);
+    const std::string other = fmt::format(".other.exr.apm-tmp.{}.0", dead);
+    for (const std::string& name :
+         {fmt::format(".x.exr.apm-tmp.{}.0", dead),
+          fmt::format(".x.stats.json.apm-tmp.{}.3", dead), other})
+        d.write(name, "partial");
+    CliRun r = run(fmt::format("render scenes/cornell.yaml {} -o {} -o {}", kTinyRender,
+                               d.file("x.exr"), d.file("x.png")));
+    ASSERT_EQ(r.code, 0) << r.err;
+    // Another output's temporaries are not this render's to judge.
+    EXPECT_EQ(d.entries(),
+              (std::set<std::string>{"x.exr", "x.png", "x.stats.json", other}));
+}
+
+TEST(CliOutputSets, AFullDiskFailsNamedAndKeepsThePreviousSet) {
+    apm::test::SmallFileSystem small(200 * 1024);
+    if (!small.mounted()) GTEST_SKIP() << "cannot mount a tmpfs here (needs root)";
+    const TempDir& d = small.dir();
+    render_previous_set(d);
+    const auto before = snapshot(d);
+    CliRun r = run(fmt::format(
+        "render scenes/cornell.yaml {} --set image.width=120 --set image.height=180 -o "
+        "{} -o {}",
+        kTinyRender, d.file("x.exr"), d.file("x.png")));
+    EXPECT_EQ(r.code, 1);
+    EXPECT_EQ(r.err,
+              "error: cannot write " + d.file("x.exr") + ": no space left on device\n");
+    EXPECT_EQ(snapshot(d), before);
+}
+
+// SIGINT or SIGTERM once the render runs: one line, 128 + the signal, the previous set
+// byte for byte and no temporary.
+void expect_interrupted(int sig, int code) {
+    TempDir d;
+    render_previous_set(d);
+    const auto before = snapshot(d);
+    apm::test::Background engine(apm::test::engine_command(
+        fmt::format("render scenes/cornell.yaml {} --seed 9 -o {} -o {}", kSlowRender,
+                    d.file("x.exr"), d.file("x.png"))));
+    std::this_thread::sleep_for(std::chrono::milliseconds(400));  // into the render
+    engine.signal(sig);
+    CliRun r = engine.wait();
+    EXPECT_EQ(r.code, code) << r.err;
+    EXPECT_EQ(r.err, "error: interrupted\n");
+    EXPECT_EQ(snapshot(d), before);
+}
+
+TEST(CliOutputSets, SigintCancelsWithCode130) { expect_interrupted(SIGINT, 130); }
+TEST(CliOutputSets, SigtermCancelsWithCode143) { expect_interrupted(SIGTERM, 143); }
 
 }  // namespace

@@ -1,9 +1,15 @@
+// The signals are taken by sigwait on a thread of their own, blocked in every other
+// thread: LLVM inside PoCL installs SIGINT/SIGTERM handlers while it compiles a kernel
+// (they delete its temporaries and re-raise), and a signal delivered to those failed
+// the kernel build or killed the process by default disposition in the signal trials.
 #include "engine/cli/signals.h"
 
+#include <pthread.h>
 #include <signal.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <thread>
 
 #include "engine/output/output_set.h"
 #include "engine/render/cancel.h"
@@ -13,10 +19,7 @@ namespace apm::cli {
 namespace {
 
 std::atomic<int> g_signal{0};
-static_assert(std::atomic<int>::is_always_lock_free, "used in a signal handler");
 
-// Runs on whichever thread the kernel picks (TBB's and PoCL's included): only
-// async-signal-safe calls.
 void on_signal(int sig) {
     int none = 0;
     if (g_signal.compare_exchange_strong(none, sig)) return;  // the first: stop softly
@@ -28,12 +31,16 @@ void on_signal(int sig) {
 }  // namespace
 
 void install_signal_handlers() {
-    struct sigaction sa {};
-    sa.sa_handler = on_signal;
-    sigemptyset(&sa.sa_mask);
-    sa.sa_flags = SA_RESTART;  // a blocking read or write resumes; the flag is polled
-    sigaction(SIGINT, &sa, nullptr);
-    sigaction(SIGTERM, &sa, nullptr);
+    sigset_t set;
+    sigemptyset(&set);
+    sigaddset(&set, SIGINT);
+    sigaddset(&set, SIGTERM);
+    // Threads inherit the mask: this runs before the first (OpenCL, TBB) is started.
+    pthread_sigmask(SIG_BLOCK, &set, nullptr);
+    std::thread([set] {
+        for (int sig = 0;;)
+            if (sigwait(&set, &sig) == 0) on_signal(sig);
+    }).detach();
 }
 
 int received_signal() { return g_signal.load(); }

@@ -5,7 +5,7 @@
 
 namespace apm::cli {
 
-// Installs the handlers (sigaction) for SIGINT and SIGTERM.
+// Takes SIGINT and SIGTERM for the whole process; call it before any thread starts.
 void install_signal_handlers();
 // The first signal received, or 0.
 int received_signal();

@@ -54,7 +54,7 @@ std::string temporary_name(const std::string& path);
 // removed.
 int remove_stale_temporaries(const std::string& path);
 
-// ---- For a signal handler (async-signal-safe) ----
+// ---- For a signal handler (async-signal-safe, so any handler may call it) ----
 
 // Unlinks every temporary of this process not yet renamed (AtomicFile registers its
 // own); returns false, removing nothing, while an OutputSet is committing.
