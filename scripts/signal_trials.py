@@ -4,6 +4,9 @@
 Renders a small scene into a folder that already holds a good set (x.exr, x.png,
 x.stats.json), then, trial by trial:
 
+Half the signals come at a uniformly random time, half near the render's end, where
+the files are written and renamed.
+
 - SIGINT or SIGTERM at a random time (a quarter of them followed by a second signal
   within 50 ms): the exit code is 0 (the render had finished) or 128 + the signal
   (or death by the signal, when it came before the process had started up), an
@@ -83,6 +86,14 @@ def readable(folder):
     return bad
 
 
+def signal_time(rng, duration):
+    """Uniform over the render for half the trials, around its end (the output
+    writing and the renames) for the other half."""
+    if rng.random() < 0.5:
+        return rng.uniform(0, 1.2 * duration)
+    return rng.uniform(0.85 * duration, 1.05 * duration)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--trials", type=int, default=50, help="trials of each kind")
@@ -109,7 +120,7 @@ def main():
             p = subprocess.Popen(command(args.engine, args.scene, folder, seed),
                                  stderr=subprocess.PIPE, text=True)
             seed += 1
-            time.sleep(rng.uniform(0, 1.2 * duration))
+            time.sleep(signal_time(rng, duration))
             p.send_signal(sig)
             if double:
                 time.sleep(rng.uniform(0, 0.05))
@@ -139,7 +150,7 @@ def main():
             p = subprocess.Popen(command(args.engine, args.scene, folder, seed),
                                  stderr=subprocess.DEVNULL)
             seed += 1
-            time.sleep(rng.uniform(0, 1.2 * duration))
+            time.sleep(signal_time(rng, duration))
             p.kill()
             p.wait()
             tally["killed"] += p.returncode == -signal.SIGKILL
