@@ -504,6 +504,13 @@ TEST(CliOutputSets, EmptyNameDeviceAndFolderAreRefusedBeforeTheRender) {
         EXPECT_EQ(r.code, 1) << args;
         EXPECT_EQ(r.err, message) << args;
     }
+    // One name twice: refused before the render too (the full-size scene would take
+    // many seconds and write x.exr).
+    const std::string again = d.str() + "/./x.exr";
+    CliRun twice = run(
+        fmt::format("render scenes/cornell.yaml -o {} -o {}", d.file("x.exr"), again));
+    EXPECT_EQ(twice.code, 1);
+    EXPECT_EQ(twice.err, "error: cannot write " + again + ": named twice\n");
     fs::remove(folder);
     EXPECT_EQ(snapshot(d), before);
 }

@@ -86,6 +86,14 @@ int cmd_render(const CommonArgs& a, const OutputArgs& o, bool quiet, int threads
     if (stale > 0)
         spdlog::info("removed {} temporaries of an earlier render that was killed",
                      stale);
+    // The set in the order of its renames, the stats last; a name given twice fails
+    // here, before the render.
+    apm::OutputSet set;
+    std::vector<const apm::AtomicFile*> images;
+    for (const std::string& image : o.images) images.push_back(&set.add(image));
+    const apm::AtomicFile* photons = o.dump_photons ? &set.add(side.photons) : nullptr;
+    const apm::AtomicFile* stats = o.stats ? &set.add(side.stats) : nullptr;
+
     const apm::RenderPlan plan = apm::make_plan(scene, threads);
     for (const auto& w : plan.warnings) spdlog::warn("{}", w);
     apm::cli::ProgressLine bar(!quiet && isatty(STDERR_FILENO));
@@ -98,34 +106,30 @@ int cmd_render(const CommonArgs& a, const OutputArgs& o, bool quiet, int threads
     });
     bar.update(-1, "output");
 
-    // The whole set goes to temporaries first and is renamed only when all are
-    // written; the stats name every other file's SHA-256 (a mixed set shows).
+    // Every file goes to its temporary first; the stats name the others' SHA-256 (a
+    // mixed set shows).
     auto t = std::chrono::steady_clock::now();
     exr.strings = {{"apm:version", APM_VERSION},
                    {"apm:settings", r.stats["settings"].dump()},
                    {"apm:plan", r.stats["plan"].dump()}};
     exr.camera = r.camera;
-    apm::OutputSet set;
-    for (size_t i = 0; i < o.images.size(); ++i) {
+    for (size_t i = 0; i < images.size(); ++i) {
         apm::cli::throw_if_interrupted();
-        const apm::AtomicFile& file = set.add(o.images[i]);
         if (formats[i] == apm::ImageFormat::exr)
-            apm::write_exr(file, r.frame, exr);
+            apm::write_exr(*images[i], r.frame, exr);
         else
-            apm::write_preview(file, formats[i], r.frame, scene.output.exposure);
+            apm::write_preview(*images[i], formats[i], r.frame, scene.output.exposure);
     }
     apm::cli::throw_if_interrupted();
-    if (o.dump_photons)
-        apm::write_photon_dump(set.add(side.photons), r.caustic_photons,
-                               r.global_photons);
-    if (o.stats) {
+    if (photons) apm::write_photon_dump(*photons, r.caustic_photons, r.global_photons);
+    if (stats) {
         r.stats["outputs"] =
             set.manifest(std::filesystem::path(side.stats).parent_path().string());
         double output_s =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
         r.stats["time_s"]["output"] = output_s;
         r.stats["time_s"]["total"] = r.stats["time_s"]["total"].get<double>() + output_s;
-        apm::write_json(set.add(side.stats), r.stats);
+        apm::write_json(*stats, r.stats);
     }
     apm::cli::throw_if_interrupted();
     set.commit();  // from here on a signal changes nothing: the new set is whole

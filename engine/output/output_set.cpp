@@ -197,8 +197,9 @@ int remove_stale_temporaries(const std::string& path) {
 OutputSet::~OutputSet() = default;  // each uncommitted AtomicFile removes its own
 
 AtomicFile& OutputSet::add(const std::string& path) {
+    std::error_code ec;
     for (const auto& f : files_)
-        if (fs::weakly_canonical(f->path()) == fs::weakly_canonical(path))
+        if (fs::weakly_canonical(f->path(), ec) == fs::weakly_canonical(path, ec))
             throw OutputError(fmt::format("cannot write {}: named twice", path));
     files_.push_back(std::make_unique<AtomicFile>(path));
     return *files_.back();

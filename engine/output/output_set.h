@@ -23,8 +23,9 @@ class OutputSet {
     // A new member of the set, to be written through its temporary (the writers of
     // writers.h that take an AtomicFile). Throws OutputError if `path` is in the set.
     AtomicFile& add(const std::string& path);
-    // Every member written so far: path relative to `folder` -> {"sha256", "bytes"} of
-    // its temporary, for the stats' "outputs" (the viewer's mixed-set check).
+    // Every member written so far (members whose temporary does not exist yet are
+    // left out): path relative to `folder` -> {"sha256", "bytes"} of its temporary,
+    // for the stats' "outputs" (the viewer's mixed-set check).
     nlohmann::json manifest(const std::string& folder) const;
     // Renames every temporary onto its name, in the order added. The second of two
     // signals waits for it (remove_registered_temporaries), so a set is never cut
