@@ -52,6 +52,24 @@ TEST(ViewerData, LoadsEveryLayerStatsAndPhotonsOfARender) {
     EXPECT_EQ(d.label, "r.exr");
 }
 
+TEST(ViewerData, AMixedSetIsAWarning) {
+    TempDir dir;
+    RenderData a =
+        load_render(syn::write_synthetic(syn::make_synthetic(W, H), dir.str(), "src"));
+    // save_render writes a set with its SHA-256 manifest, as the engine does.
+    save_render(a, dir.file("a/r.exr"));
+    EXPECT_TRUE(load_render(dir.file("a/r.exr")).warnings.empty());
+    a.frame.beauty[0] += 1.0f;  // another render's EXR in the set
+    save_render(a, dir.file("b/r.exr"));
+    fs::copy_file(dir.file("b/r.exr"), dir.file("a/r.exr"),
+                  fs::copy_options::overwrite_existing);
+    const RenderData mixed = load_render(dir.file("a/r.exr"));
+    ASSERT_EQ(mixed.warnings.size(), 1u);
+    EXPECT_EQ(mixed.warnings[0], "mixed set: " + dir.file("a/r.exr") +
+                                     " is not the file " + dir.file("a/r.stats.json") +
+                                     " describes (its SHA-256 differs)");
+}
+
 TEST(ViewerData, MissingSideFilesAreWarningsNotErrors) {
     TempDir dir;
     auto s = syn::make_synthetic(W, H);

@@ -234,6 +234,7 @@ void save_render(RenderData& d, const std::string& exr_path) {
     stats["outputs"] = set.manifest(fs::path(paths.stats).parent_path().string());
     write_json(set.add(paths.stats), stats);
     set.commit();
+    if (d.has_stats()) d.stats = std::move(stats);  // as it now reads back
     d.exr_path = paths.exr;
     d.label = fs::path(paths.exr).filename().string();
 }

@@ -92,8 +92,9 @@ RenderData load_render(const std::string& exr_path);
 RenderData render_data_from_result(RenderResult&& result, std::string label,
                                    std::string scene_path);
 
-// Writes a render's four files with the engine's writers (an in-process render's
-// stats have no time_s.output) and sets its exr_path and label; creates the folder.
+// Writes a render's four files as one set with the engine's writers (OutputSet; an
+// in-process render's stats have no time_s.output), the stats with their "outputs"
+// manifest (kept in `data` too), and sets its exr_path and label; creates the folder.
 // Throws apm::OutputError.
 void save_render(RenderData& data, const std::string& exr_path);
 

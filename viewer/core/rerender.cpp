@@ -8,6 +8,7 @@
 #include <functional>
 #include <stdexcept>
 
+#include "engine/render/cancel.h"
 #include "engine/render/renderer.h"
 
 namespace apm::viewer {
@@ -19,8 +20,6 @@ double now_s() {
                std::chrono::steady_clock::now().time_since_epoch())
         .count();
 }
-
-struct Cancelled {};  // thrown from the progress callback to stop a render
 
 void flatten(const nlohmann::json& j, const std::string& prefix,
              std::vector<Override>& out) {
@@ -297,7 +296,7 @@ void RenderJob::run(RenderRequest req) {
     std::optional<RenderData> data;
     try {
         Scene scene = load_scene(req.scene_path, req.overrides);
-        if (cancel_) throw Cancelled{};
+        if (cancel_) throw Interrupted();
         if (!cl_) {
             {
                 std::lock_guard lock(mutex_);
@@ -308,14 +307,14 @@ void RenderJob::run(RenderRequest req) {
         RenderOptions opt;
         opt.threads = req.threads;
         opt.progress = [this](double f, const char* stage) {
-            if (cancel_) throw Cancelled{};
+            if (cancel_) throw Interrupted();
             if (f >= 0) progress_ = f;  // < 0: a stage of unknown length
             std::lock_guard lock(mutex_);
             stage_ = stage;
         };
         RenderResult r = render(scene, *cl_, opt);
         data = render_data_from_result(std::move(r), req.label, req.scene_path);
-    } catch (const Cancelled&) {
+    } catch (const Interrupted&) {
         error = "cancelled";
     } catch (const SceneError& e) {
         error = std::string("scene: ") + e.what();
