@@ -27,9 +27,10 @@ class OutputSet {
     // left out): path relative to `folder` -> {"sha256", "bytes"} of its temporary,
     // for the stats' "outputs" (the viewer's mixed-set check).
     nlohmann::json manifest(const std::string& folder) const;
-    // Renames every temporary onto its name, in the order added. The second of two
-    // signals waits for it (remove_registered_temporaries), so a set is never cut
-    // in the middle by this process's own signal handling.
+    // Renames every temporary onto its name, in the order added. While it runs,
+    // remove_registered_temporaries refuses, so this process's own signal handling
+    // never cuts a set in the middle (a rename can still fail: then the set is mixed,
+    // which the manifest shows).
     void commit();
 
   private:
