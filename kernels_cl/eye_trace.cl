@@ -38,8 +38,7 @@ APM_INLINE PathPrediction Pixel_Predict(SceneRef s, __global const Material* mat
     PathPrediction p;
     for (uint branches = 0; branches < (1u << APM_AA_BRANCH_DEPTH); ++branches) {
         *refract_bits = deep | branches;
-        p = Predict_PathHops(s, materials, ray, o, hops, params.ray_epsilon,
-                             *refract_bits, hop_objects);
+        p = Predict_PathHops(s, materials, ray, o, hops, *refract_bits, hop_objects);
         // Disagrees, or no specular hit: every further pattern is the same path.
         if (p.disagree || p.length <= 1) break;
     }
@@ -102,15 +101,15 @@ __kernel void Eye_Inspect(__global const BvhNode* nodes, __global const Prim* pr
             if (h.prim < 0) break;
             __global const Material* m = materials + prims[h.prim].material;
             if (!Material_IsSpecular(m->type)) break;
-            float3 xh = r.o + h.t * r.d;
+            float3 err;
+            float3 xh = Prim_HitPoint(prims + h.prim, r.o + h.t * r.d, h.u, h.v, &err);
             float3 ng = Prim_Normal(prims + h.prim, xh);
             bool front = dot(ng, r.d) < 0.0f;
             float3 n = front ? ng : -ng;
             Specular sp = Specular_At(m, r.d, n, front);
             bool refract = m->type == APM_MAT_DIELECTRIC &&
                            ((bits >> dielectric++) & 1u) && sp.fresnel < 1.0f;
-            Specular_Continue(xh, r.d, n, sp, refract, params.ray_epsilon, &r.o, &r.d);
-            r.tmin = params.ray_epsilon;
+            Specular_Continue(xh, err, r.d, n, sp, refract, &r.o, &r.d);
         }
     }
 }
@@ -158,13 +157,14 @@ __kernel void Eye_Trace(__global const BvhNode* nodes, __global const Prim* prim
         Ray ray;
         ray.o = br.o;
         ray.d = br.d;
-        ray.tmin = br.depth == 0 ? 0.0f : params.ray_epsilon;
+        ray.tmin = 0.0f;  // spawned origins are offset off their surface
         ray.tmax = INFINITY;
         Hit h = Bvh_Traverse(s, &ray, false);
         if (h.prim < 0) continue;  // black background
         __global const Prim* p = prims + h.prim;
         __global const Material* m = materials + p->material;
-        float3 xh = ray.o + h.t * ray.d;
+        float3 err;
+        float3 xh = Prim_HitPoint(p, ray.o + h.t * ray.d, h.u, h.v, &err);
         float3 ng = Prim_Normal(p, xh);
         bool front = dot(ng, ray.d) < 0.0f;
         float3 n = front ? ng : -ng;
@@ -175,7 +175,8 @@ __kernel void Eye_Trace(__global const BvhNode* nodes, __global const Prim* prim
         if (!Material_IsSpecular(m->type)) {
             if (count < params.max_hits) {
                 HitRecord r;
-                r.position = ToFloat3(xh + n * params.ray_epsilon);
+                // Offset to the side the shadow rays leave to.
+                r.position = ToFloat3(Offset_RayOrigin(xh, err, n, n));
                 r.material = p->material;
                 r.normal = ToFloat3(n);
                 r.pixel = pixel;
@@ -200,15 +201,13 @@ __kernel void Eye_Trace(__global const BvhNode* nodes, __global const Prim* prim
                                  : (float3)(0.0f);
         if (refracts && Luminance(refr_t) >= params.min_throughput &&
             sp < APM_EYE_STACK) {
-            Specular_Continue(xh, ray.d, n, spec, true, params.ray_epsilon, &stack[sp].o,
-                              &stack[sp].d);
+            Specular_Continue(xh, err, ray.d, n, spec, true, &stack[sp].o, &stack[sp].d);
             stack[sp].throughput = refr_t;
             stack[sp].depth = br.depth + 1;
             ++sp;
         }
         if (Luminance(refl_t) >= params.min_throughput && sp < APM_EYE_STACK) {
-            Specular_Continue(xh, ray.d, n, spec, false, params.ray_epsilon, &stack[sp].o,
-                              &stack[sp].d);
+            Specular_Continue(xh, err, ray.d, n, spec, false, &stack[sp].o, &stack[sp].d);
             stack[sp].throughput = refl_t;
             stack[sp].depth = br.depth + 1;
             ++sp;

@@ -7,7 +7,9 @@
 
 // ---- Emission ----
 typedef struct Emission {
-    float3 origin, dir, power;
+    float3 origin;  // on the light
+    float3 start;   // the photon ray's origin: the origin offset off an area light
+    float3 dir, power;
     bool valid;
 } Emission;
 
@@ -70,6 +72,11 @@ APM_INLINE Emission Photon_Emit(__global const Light* light, EmitBatch b,
     float measure = cell->du * cell->dv;
     float cos_max;
     e.dir = Photon_Direction(light, b, targets, e.origin, s1, s2, &cos_max);
+    e.start = light->type == APM_LIGHT_AREA
+                  ? Offset_RayOrigin(
+                        e.origin, F3(Planar_PointError(light->p0, light->e1, light->e2)),
+                        n, e.dir)
+                  : e.origin;
     if (b.map == APM_MAP_GLOBAL) {
         e.power = le * (b.power_scale * measure);  // the cell's share of Phi, exactly
         return e;
@@ -140,7 +147,8 @@ APM_INLINE bool Photon_PredictedFold(const PathPrediction* p, const float3 corne
 APM_INLINE uint Photon_CellRefinement(SceneRef s, __global const Material* materials,
                                       __global const Light* light, EmitBatch b,
                                       __global const CausticTarget* targets,
-                                      const PhotonCell* cell, float3 origin, int* rays) {
+                                      const PhotonCell* cell, float3 origin, float3 start,
+                                      int* rays) {
     float cos_max;
     float3 centre =
         Photon_Direction(light, b, targets, origin, cell->u0 + 0.5f * cell->du,
@@ -157,11 +165,10 @@ APM_INLINE uint Photon_CellRefinement(SceneRef s, __global const Material* mater
         (float8)(corner[0].x, corner[1].x, corner[2].x, corner[3].x, z4),
         (float8)(corner[0].y, corner[1].y, corner[2].y, corner[3].y, z4),
         (float8)(corner[0].z, corner[1].z, corner[2].z, corner[3].z, z4), 4);
-    DRay ray = DRay_Photon(origin, origin + centre, b.ray_epsilon);
+    DRay ray = DRay_Photon(start, start + centre);
     // The transmitted branch at every dielectric: the one caustics come from. (Not the
     // photon's own Fresnel choice: a decision that depends on it would bias the map.)
-    PathPrediction p =
-        Predict_Path(s, materials, ray, &o, APM_PATH_MAX, b.ray_epsilon, ~0u);
+    PathPrediction p = Predict_Path(s, materials, ray, &o, APM_PATH_MAX, ~0u);
     *rays += p.length;
     if (p.disagree != 0u) return APM_CELL_EDGE;
     // The rest concerns caustic photons: ones that reach a diffuse surface after a
@@ -215,7 +222,7 @@ __kernel void Photon_Trace(__global const BvhNode* nodes, __global const Prim* p
     int predicted_rays = 0;
     if (b.refine) {
         uint why = Photon_CellRefinement(s, materials, lights + b.light, b, targets,
-                                         &cell, e.origin, &predicted_rays);
+                                         &cell, e.origin, e.start, &predicted_rays);
         if (why != 0u) {
             // Not stored: its s x s children replace it in the next launch.
             cell.flags |= why;
@@ -227,9 +234,9 @@ __kernel void Photon_Trace(__global const BvhNode* nodes, __global const Prim* p
     }
     uint depth_bits = (uint)min(cell.depth, 255) << APM_PHOTON_DEPTH_SHIFT;
     Ray ray;
-    ray.o = e.origin;
+    ray.o = e.start;
     ray.d = e.dir;
-    ray.tmin = b.ray_epsilon;
+    ray.tmin = 0.0f;  // every origin is offset off its surface
     ray.tmax = INFINITY;
     float3 power = e.power;
     bool diffuse_before = false, specular_before = false;
@@ -240,7 +247,8 @@ __kernel void Photon_Trace(__global const BvhNode* nodes, __global const Prim* p
         __global const Prim* p = prims + h.prim;
         __global const Material* m = materials + p->material;
         if (m->type == APM_MAT_EMITTER) break;  // lights absorb
-        float3 x = ray.o + h.t * ray.d;
+        float3 err;
+        float3 x = Prim_HitPoint(p, ray.o + h.t * ray.d, h.u, h.v, &err);
         float3 ng = Prim_Normal(p, x);
         bool front = dot(ng, ray.d) < 0.0f;
         float3 n = front ? ng : -ng;  // faces the incoming photon
@@ -250,7 +258,7 @@ __kernel void Photon_Trace(__global const BvhNode* nodes, __global const Prim* p
             Specular sp = Specular_At(m, ray.d, n, front);
             bool refract = u >= sp.fresnel;
             if (refract || m->type == APM_MAT_MIRROR) power *= F3(m->color0);
-            Specular_Continue(x, ray.d, n, sp, refract, b.ray_epsilon, &ray.o, &ray.d);
+            Specular_Continue(x, err, ray.d, n, sp, refract, &ray.o, &ray.d);
             specular_before = true;
         } else {
             // ---- Diffuse or Phong: store, then Russian roulette ----
@@ -293,9 +301,8 @@ __kernel void Photon_Trace(__global const BvhNode* nodes, __global const Prim* p
                 break;  // absorbed
             }
             diffuse_before = true;
-            ray.o = x + n * b.ray_epsilon;
+            ray.o = Offset_RayOrigin(x, err, n, ray.d);
         }
-        ray.tmin = b.ray_epsilon;
         ray.tmax = INFINITY;
     }
     atomic_add(counter + 1, min(bounce + 1, b.max_bounces) + predicted_rays);

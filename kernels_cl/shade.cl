@@ -7,6 +7,15 @@
 #include "apm/light.h"
 #include "apm/material.h"
 
+// From x (a hit record's position, already offset off its surface) to light point q,
+// stopping short of the light's own surface (ray_offset.h).
+APM_INLINE Ray Shadow_Ray(__global const Light* light, float3 x, float3 q) {
+    float3 to = Light_ShadowEnd(light, q, x) - x;
+    float dist = length(to);
+    Ray ray = {x, to / dist, 0.0f, dist * (1.0f - APM_SHADOW_EPSILON)};
+    return ray;
+}
+
 APM_INLINE float3 Light_Direct(SceneRef s, __global const Light* light,
                                __global const Material* m, float3 x, float3 n, float3 wo,
                                EyeParams params, Rng* rng, int* rays, int* decision) {
@@ -18,7 +27,7 @@ APM_INLINE float3 Light_Direct(SceneRef s, __global const Light* light,
         float3 wi = to_l / dist;
         float cos_x = dot(n, wi);
         if (cos_x <= 0.0f) return sum;
-        Ray ray = {x, wi, 0.0f, dist * (1.0f - APM_SHADOW_EPSILON)};
+        Ray ray = Shadow_Ray(light, x, F3(light->p0));
         ++*rays;
         if (Bvh_Traverse(s, &ray, true).prim >= 0) return sum;
         return Material_Brdf(m, n, wo, wi) * F3(light->radiance) * (cos_x / d2);
@@ -62,8 +71,7 @@ APM_INLINE float3 Light_Direct(SceneRef s, __global const Light* light,
             float3 wi = to_l / dist;
             float cos_x = dot(n, wi), cos_l = -dot(ln, wi);
             if (cos_x <= 0.0f || cos_l <= 0.0f) continue;
-            // Stop short of the light's own surface so that it does not occlude itself.
-            Ray ray = {x, wi, 0.0f, dist * (1.0f - APM_SHADOW_EPSILON)};
+            Ray ray = Shadow_Ray(light, x, p0 + u * e1 + v * e2);
             ++*rays;
             if (Bvh_Traverse(s, &ray, true).prim >= 0) continue;
             sum += Material_Brdf(m, n, wo, wi) * (cos_x * cos_l / d2);

@@ -40,7 +40,7 @@ Traced trace(const std::string& yaml) {
     CompiledScene cs = compile_scene(scene);
     ClContext cl;
     DeviceScene dev(cl, cs.bvh.nodes, cs.prims, cs.materials, cs.lights, cs.camera);
-    PhotonTracer tracer(cl, dev, cs.lights, cs.caustic_targets, cs.ray_epsilon);
+    PhotonTracer tracer(cl, dev, cs.lights, cs.caustic_targets);
     Traced t{tracer.trace(make_plan(scene).emission, scene.seed), {}};
     for (const auto& l : cs.lights) t.light_power = t.light_power + light_power(l);
     return t;

@@ -24,8 +24,7 @@ PhotonTraceResult trace(const Scene& scene) {
     ClContext cl;
     DeviceScene dev(cl, cs.bvh.nodes, cs.prims, cs.materials, cs.lights, cs.camera);
     const RenderPlan plan = make_plan(scene);
-    PhotonTracer tracer(cl, dev, cs.lights, cs.caustic_targets, cs.ray_epsilon,
-                        plan.kernel_options);
+    PhotonTracer tracer(cl, dev, cs.lights, cs.caustic_targets, plan.kernel_options);
     return tracer.trace(plan.emission, scene.seed);
 }
 

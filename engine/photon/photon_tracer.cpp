@@ -34,13 +34,12 @@ std::vector<int> split_budget(int total, const std::vector<double>& weights) {
 
 PhotonTracer::PhotonTracer(ClContext& cl, const DeviceScene& scene,
                            std::vector<abi::Light> lights,
-                           std::vector<abi::CausticTarget> targets, float ray_epsilon,
+                           std::vector<abi::CausticTarget> targets,
                            const std::string& build_options)
     : cl_(cl),
       scene_(scene),
       lights_(std::move(lights)),
       targets_(std::move(targets)),
-      ray_epsilon_(ray_epsilon),
       kernel_(cl.build("photon_trace.cl", build_options), "Photon_Trace") {}
 
 std::vector<abi::PhotonCell> PhotonTracer::launch(
@@ -172,7 +171,6 @@ PhotonTraceResult PhotonTracer::trace(const EmissionSettings& settings, uint32_t
         stratify(global[li], gx, gy);
         b.seed = seed;
         b.max_bounces = settings.max_bounces;
-        b.ray_epsilon = ray_epsilon_;
         const float extent = abi::Light_PowerScale(l.type, l.area);
         b.power_scale = extent;
         run_batch(b, gx, gy, settings, no_targets, result.global, result.global_stats,
@@ -214,7 +212,6 @@ PhotonTraceResult PhotonTracer::trace(const EmissionSettings& settings, uint32_t
                 b.seed = seed ^ 0xc0ffee11u;
                 b.max_bounces = settings.max_bounces;
                 b.num_targets = static_cast<int>(targets.size());
-                b.ray_epsilon = ray_epsilon_;
                 b.spread_limit = settings.caustic_spread_limit;
                 run_batch(b, gx, gy, settings, tbuf, result.caustic, result.caustic_stats,
                           result.refined);

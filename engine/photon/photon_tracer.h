@@ -59,7 +59,7 @@ struct EmissionSettings {
 class PhotonTracer {
   public:
     PhotonTracer(ClContext& cl, const DeviceScene& scene, std::vector<abi::Light> lights,
-                 std::vector<abi::CausticTarget> targets, float ray_epsilon,
+                 std::vector<abi::CausticTarget> targets,
                  const std::string& build_options = "");
     // progress(f, level): the fraction of coarse cells done and the refinement level
     // being traced (optional).
@@ -87,7 +87,6 @@ class PhotonTracer {
     const DeviceScene& scene_;
     std::vector<abi::Light> lights_;
     std::vector<abi::CausticTarget> targets_;
-    float ray_epsilon_;
     cl::Kernel kernel_;
 };
 

@@ -114,12 +114,9 @@ CompiledScene compile_scene(const Scene& scene) {
     // Caustic targets: the bounding sphere of each specular object's primitives.
     std::vector<Vec3> lo(scene.objects.size(), Vec3(INFINITY)),
         hi(scene.objects.size(), Vec3(-INFINITY));
-    Vec3 slo(INFINITY), shi(-INFINITY);
     for (const auto& p : prims) {
         float a[3], b[3];
         prim_bounds(p, a, b);
-        slo = vmin(slo, Vec3(a[0], a[1], a[2]));
-        shi = vmax(shi, Vec3(b[0], b[1], b[2]));
         if (p.object < static_cast<int>(scene.objects.size())) {
             lo[p.object] = vmin(lo[p.object], Vec3(a[0], a[1], a[2]));
             hi[p.object] = vmax(hi[p.object], Vec3(b[0], b[1], b[2]));
@@ -140,8 +137,6 @@ CompiledScene compile_scene(const Scene& scene) {
         }
         out.caustic_targets.push_back(t);
     }
-    out.scene_radius = 0.5f * length(shi - slo);
-    out.ray_epsilon = 1e-5f * std::max(1.0f, out.scene_radius);
 
     out.camera = make_camera(scene.camera, scene.width, scene.height);
 

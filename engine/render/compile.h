@@ -19,8 +19,6 @@ struct CompiledScene {
     std::vector<abi::CausticTarget>
         caustic_targets;  // bounding spheres of specular objects
     abi::Camera camera{};
-    float ray_epsilon = 1e-4f;  // scaled to the scene's size
-    float scene_radius = 1;
     double bvh_seconds = 0;
 };
 

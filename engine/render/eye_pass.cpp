@@ -8,8 +8,7 @@
 
 namespace apm {
 
-EyePass::EyePass(ClContext& cl, const DeviceScene& scene, const RenderPlan& plan,
-                 float eps)
+EyePass::EyePass(ClContext& cl, const DeviceScene& scene, const RenderPlan& plan)
     : cl_(cl), scene_(scene) {
     cl::Program eye = cl.build("eye_trace.cl", plan.kernel_options);
     classify_ = cl::Kernel(eye, "Eye_Classify");
@@ -23,7 +22,6 @@ EyePass::EyePass(ClContext& cl, const DeviceScene& scene, const RenderPlan& plan
     params_.max_hits = kMaxHits;
     params_.max_specular_depth = s.max_specular_depth;
     params_.min_throughput = s.min_throughput;
-    params_.ray_epsilon = eps;
     params_.seed = s.seed;
     params_.num_lights = scene.num_lights;
     params_.light_samples_x = s.light_samples_x;

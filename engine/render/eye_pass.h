@@ -33,8 +33,7 @@ class EyePass {
   public:
     static constexpr int kMaxHits = 8;
 
-    EyePass(ClContext& cl, const DeviceScene& scene, const RenderPlan& plan,
-            float ray_epsilon);
+    EyePass(ClContext& cl, const DeviceScene& scene, const RenderPlan& plan);
     // Adaptive AA: side[i] = n where the classification prediction of pixel
     // first_pixel + i disagrees, else 1.
     std::vector<int> classify(int first_pixel, int num_pixels);

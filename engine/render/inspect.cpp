@@ -21,7 +21,6 @@ PixelInspector::PixelInspector(const Scene& scene, ClContext& cl, const Compiled
       out_(cl.context(), CL_MEM_WRITE_ONLY, sizeof(abi::PixelInspect)) {
     const EyeSettings eye = make_plan(scene).eye;
     params_.max_specular_depth = eye.max_specular_depth;
-    params_.ray_epsilon = cs.ray_epsilon;
     params_.aa_midpoints = eye.aa_midpoints;
 }
 

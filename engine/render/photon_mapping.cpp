@@ -22,8 +22,8 @@ nlohmann::json map_json(const MapStats& m) {
 PhotonMappingIntegrator::PhotonMappingIntegrator(const RenderContext& c)
     : ctx_(c),
       tracer_(c.cl, c.device, c.scene.lights, c.scene.caustic_targets,
-              c.scene.ray_epsilon, c.plan.kernel_options),
-      eye_(c.cl, c.device, c.plan, c.scene.ray_epsilon),
+              c.plan.kernel_options),
+      eye_(c.cl, c.device, c.plan),
       pool_(c.plan.threads) {}
 
 RenderResult PhotonMappingIntegrator::render_pass(const PassSpec& pass,

@@ -16,7 +16,6 @@ from apm import abi, kernels
 
 W, H = 40, 30
 MAX_SPECULAR = 6
-EPS = 1e-4
 PATH_MAX = 8  # APM_PATH_MAX, checked against the kernel below
 OFFSETS = 8  # APM_MAX_OFFSETS, likewise
 
@@ -25,14 +24,7 @@ PixelInspect = np.dtype(
      ("dx", "<f4", (OFFSETS,)), ("dy", "<f4", (OFFSETS,)), ("centre", "<i4", (PATH_MAX,)),
      ("predicted", "<i4", (PATH_MAX, OFFSETS)), ("actual", "<i4", (PATH_MAX, OFFSETS))]
 )
-EyeParams = np.dtype(
-    [(n, "<i4") for n in ("first_pixel", "num_pixels", "aa_n", "max_hits",
-                          "max_specular_depth")]
-    + [("min_throughput", "<f4"), ("ray_epsilon", "<f4"), ("seed", "<u4")]
-    + [(n, "<i4") for n in ("num_lights", "light_samples_x", "light_samples_y",
-                            "num_samples", "adaptive_light", "aa_midpoints")]
-    + [("highlight_threshold", "<f4"), ("pad", "<i4")]
-)
+EyeParams = abi.EyeParams
 
 # Per pixel: the constants as the kernel sees them, Predict_Path's (disagree, length,
 # objects), Predict_PathHops's (disagree, length, objects) and its per-hop objects.
@@ -55,10 +47,9 @@ __kernel void Probe_PredictPath(__global const BvhNode* nodes, __global const Pr
     DRay ray = DRay_Camera(camera, c.x, c.y);
     int hops = params.max_specular_depth + 1;
     uint bits = refract_bits[pixel];
-    PathPrediction a = Predict_Path(s, materials, ray, &o, hops, params.ray_epsilon, bits);
+    PathPrediction a = Predict_Path(s, materials, ray, &o, hops, bits);
     int8 per_hop[APM_PATH_MAX];
-    PathPrediction b = Predict_PathHops(s, materials, ray, &o, hops, params.ray_epsilon,
-                                        bits, per_hop);
+    PathPrediction b = Predict_PathHops(s, materials, ray, &o, hops, bits, per_hop);
     __global int* w = out + pixel * (4 + 2 * APM_PATH_MAX + APM_PATH_MAX * 8);
     w[0] = (int)a.disagree;
     w[1] = a.length;
@@ -123,7 +114,7 @@ def run(request, ctx, queue):
     nodes, prims, mats, cam = (buf(a) for a in scene())
     params = np.zeros((), EyeParams)
     params["num_pixels"], params["aa_n"] = W * H, 4
-    params["max_specular_depth"], params["ray_epsilon"] = MAX_SPECULAR, EPS
+    params["max_specular_depth"] = MAX_SPECULAR
     params["aa_midpoints"] = midpoints
 
     constants = np.zeros(3, np.int32)

@@ -58,7 +58,6 @@ int main(int argc, char** argv) {
             throw std::runtime_error("the shadow rays need an area light as light 0");
         const size_t pixels = static_cast<size_t>(cs.camera.width) * cs.camera.height;
         const cl::NDRange global = apm::global_range(pixels), local(apm::kLocalSize);
-        const float eps = cs.ray_epsilon;
 
         // ---- Programs: the plain kernels come from the order-1 build ----
         cl::Program p1 = cl.build(apm::test_kernels::sources(), "dual_bench.cl",
@@ -72,7 +71,7 @@ int main(int argc, char** argv) {
         cl::Kernel primary(p1, "Bench_Primary");
         primary.setArg(0, ds.nodes), primary.setArg(1, ds.prims),
             primary.setArg(2, ds.camera);
-        primary.setArg(3, eps), primary.setArg(4, out), primary.setArg(5, points);
+        primary.setArg(3, out), primary.setArg(4, points);
         cl.queue().enqueueNDRangeKernel(primary, cl::NullRange, global, local);
         std::vector<float> host_points;
         apm::read_back(cl, points, host_points, 4 * pixels);
@@ -89,8 +88,8 @@ int main(int argc, char** argv) {
         };
         cl_int n_pixels = static_cast<cl_int>(pixels);
         // Bench_Primary rewrites the same points each time it runs.
-        add("primary", "plain", p1, "Bench_Primary", ds.nodes, ds.prims, ds.camera, eps,
-            out, points);
+        add("primary", "plain", p1, "Bench_Primary", ds.nodes, ds.prims, ds.camera, out,
+            points);
         add("primary", "order 1", p1, "Bench_FootprintPrimary", ds.nodes, ds.prims,
             ds.camera, out);
         add("primary", "order 2", p2, "Bench_FootprintPrimary", ds.nodes, ds.prims,
@@ -102,11 +101,11 @@ int main(int argc, char** argv) {
         add("shadow", "order 2", p2, "Bench_FootprintShadow", ds.nodes, ds.prims,
             ds.lights, points, n_pixels, out);
         add("path", "plain", p1, "Bench_Path", ds.nodes, ds.prims, ds.materials,
-            ds.camera, eps, out);
+            ds.camera, out);
         add("path", "order 1", p1, "Bench_FootprintPath", ds.nodes, ds.prims,
-            ds.materials, ds.camera, eps, out);
+            ds.materials, ds.camera, out);
         add("path", "order 2", p2, "Bench_FootprintPath", ds.nodes, ds.prims,
-            ds.materials, ds.camera, eps, out);
+            ds.materials, ds.camera, out);
 
         // ---- Warm-up: PoCL generates machine code at the first launch ----
         for (auto& v : variants)

@@ -13,6 +13,7 @@
 #include <random>
 #include <thread>
 
+#include "apm/ray_offset.h"
 #include "engine/accel/embree_scene.h"
 #include "engine/cl/device_scene.h"
 #include "engine/render/compile.h"
@@ -153,8 +154,17 @@ std::vector<RaySet> make_rays(const apm::CompiledScene& cs, const apm::EmbreeSce
             apm::Vec3 n =
                 apm::normalize(apm::Vec3(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z));
             if (apm::dot(n, d) > 0) n = n * -1.0f;
-            apm::Vec3 p =
-                apm::Vec3(r[0], r[1], r[2]) + d * rh.ray.tfar + n * cs.ray_epsilon;
+            // o + t d, offset off the surface as the kernels' origins are (a bound for
+            // o + t d with its terms' sizes; benchmark rays need no more).
+            apm::Vec3 o(r[0], r[1], r[2]), hit = o + d * rh.ray.tfar;
+            const float g = apm::abi::Ray_Gamma(APM_RAY_ERROR_PLANAR);
+            const apm::abi::Float3 err{g * (std::fabs(o.x) + std::fabs(hit.x)),
+                                       g * (std::fabs(o.y) + std::fabs(hit.y)),
+                                       g * (std::fabs(o.z) + std::fabs(hit.z))};
+            const apm::abi::Float3 nf{n.x, n.y, n.z};
+            const apm::abi::Float3 off =
+                apm::abi::Ray_OffsetOrigin({hit.x, hit.y, hit.z}, err, nf, nf);
+            apm::Vec3 p(off.x, off.y, off.z);
             // Cosine direction about n.
             float a = 2 * std::numbers::pi_v<float> * u(rng), rad = std::sqrt(u(rng));
             apm::Vec3 t = std::fabs(n.x) > 0.5f ? apm::Vec3(0, 1, 0) : apm::Vec3(1, 0, 0);
@@ -174,7 +184,8 @@ std::vector<RaySet> make_rays(const apm::CompiledScene& cs, const apm::EmbreeSce
             apm::Vec3 to = q - p;
             float dist = apm::length(to);
             to = to / dist;
-            float rs[8] = {p.x, p.y, p.z, 0, to.x, to.y, to.z, dist * (1 - 1e-4f)};
+            float rs[8] = {p.x,  p.y,  p.z,  0,
+                           to.x, to.y, to.z, dist * (1 - APM_SHADOW_EPSILON)};
             sets[2].rays.insert(sets[2].rays.end(), rs, rs + 8);
         }
     }

@@ -12,10 +12,10 @@ APM_INLINE Ray PixelRay(__global const Camera* camera, int i) {
 }
 
 // ---- Primary rays: one per pixel centre ----
-// points: the hit point lifted off the surface (xyz) and 1, or w = 0 on a miss; they are
+// points: the hit point offset off the surface (xyz) and 1, or w = 0 on a miss; they are
 // the origins of the shadow benchmark.
 __kernel void Bench_Primary(__global const BvhNode* nodes, __global const Prim* prims,
-                            __global const Camera* camera, float eps, __global int* out,
+                            __global const Camera* camera, __global int* out,
                             __global float4* points) {
     int i = get_global_id(0);
     if (i >= camera->width * camera->height) return;
@@ -25,10 +25,11 @@ __kernel void Bench_Primary(__global const BvhNode* nodes, __global const Prim* 
     out[i] = h.prim;
     float4 p = (float4)(0.0f);
     if (h.prim >= 0) {
-        float3 xh = ray.o + h.t * ray.d;
+        float3 err;
+        float3 xh = Prim_HitPoint(prims + h.prim, ray.o + h.t * ray.d, h.u, h.v, &err);
         float3 ng = Prim_Normal(prims + h.prim, xh);
         float3 nf = dot(ng, ray.d) < 0.0f ? ng : -ng;
-        p = (float4)(xh + nf * eps, 1.0f);
+        p = (float4)(Offset_RayOrigin(xh, err, nf, nf), 1.0f);
     }
     points[i] = p;
 }
@@ -61,7 +62,7 @@ __kernel void Bench_Shadow(__global const BvhNode* nodes, __global const Prim* p
     float3 l = F3(lights->p0) + 0.5f * (F3(lights->e1) + F3(lights->e2));
     float3 to_l = l - p.xyz;
     float dist = length(to_l);
-    Ray ray = {p.xyz, to_l / dist, 0.0f, dist * (1.0f - 1e-4f)};
+    Ray ray = {p.xyz, to_l / dist, 0.0f, dist * (1.0f - APM_SHADOW_EPSILON)};
     SceneRef s = {nodes, prims};
     out[i] = Bvh_Traverse(s, &ray, true).prim >= 0;
 }
@@ -89,7 +90,7 @@ __kernel void Bench_FootprintShadow(__global const BvhNode* nodes,
 // non-specular hit or 8 hops; out: the object codes' hash.
 __kernel void Bench_Path(__global const BvhNode* nodes, __global const Prim* prims,
                          __global const Material* materials,
-                         __global const Camera* camera, float eps, __global int* out) {
+                         __global const Camera* camera, __global int* out) {
     int i = get_global_id(0);
     if (i >= camera->width * camera->height) return;
     SceneRef s = {nodes, prims};
@@ -101,15 +102,15 @@ __kernel void Bench_Path(__global const BvhNode* nodes, __global const Prim* pri
         if (h.prim < 0) break;
         __global const Material* m = materials + prims[h.prim].material;
         if (!Material_IsSpecular(m->type)) break;
-        float3 xh = ray.o + h.t * ray.d;
+        float3 err;
+        float3 xh = Prim_HitPoint(prims + h.prim, ray.o + h.t * ray.d, h.u, h.v, &err);
         float3 ng = Prim_Normal(prims + h.prim, xh);
         bool front = dot(ng, ray.d) < 0.0f;
         float3 nf = front ? ng : -ng;
         // The engine's specular step; refract unless totally reflected (fresnel 1).
         Specular sp = Specular_At(m, ray.d, nf, front);
         bool refract = m->type == APM_MAT_DIELECTRIC && sp.fresnel < 1.0f;
-        Specular_Continue(xh, ray.d, nf, sp, refract, eps, &ray.o, &ray.d);
-        ray.tmin = eps;
+        Specular_Continue(xh, err, ray.d, nf, sp, refract, &ray.o, &ray.d);
     }
     out[i] = (int)code;
 }
@@ -118,8 +119,7 @@ __kernel void Bench_Path(__global const BvhNode* nodes, __global const Prim* pri
 __kernel void Bench_FootprintPath(__global const BvhNode* nodes,
                                   __global const Prim* prims,
                                   __global const Material* materials,
-                                  __global const Camera* camera, float eps,
-                                  __global int* out) {
+                                  __global const Camera* camera, __global int* out) {
     int i = get_global_id(0);
     int n = camera->width * camera->height;
     if (i >= n) return;
@@ -127,6 +127,6 @@ __kernel void Bench_FootprintPath(__global const BvhNode* nodes,
     SceneRef s = {nodes, prims};
     Offsets o = Offsets_Pixel(false);
     PathPrediction p =
-        Predict_Path(s, materials, DRay_Camera(camera, x, y), &o, APM_PATH_MAX, eps, ~0u);
+        Predict_Path(s, materials, DRay_Camera(camera, x, y), &o, APM_PATH_MAX, ~0u);
     out[i] = (int)(p.code ^ (p.disagree << 24));
 }

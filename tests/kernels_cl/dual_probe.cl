@@ -193,11 +193,11 @@ __kernel void Probe_Camera(__global const Camera* camera, __global const float* 
 // Item inputs: mode 0 (photon): PL (3), PN (3); offsets Offsets_Square(PN - PL, h).
 // Mode 1/2 (camera): x, y (pixels), 4 floats unused; offsets Offsets_Pixel(mode == 2).
 APM_INLINE DRay Probe_Ray(__global const Camera* camera, __global const float* q,
-                          int mode, float h, float eps, Offsets* o) {
+                          int mode, float h, Offsets* o) {
     if (mode == 0) {
         float3 pl = vload3(0, q), pn = vload3(1, q);
         *o = Offsets_Square(normalize(pn - pl), h);
-        return DRay_Photon(pl, pn, eps);
+        return DRay_Photon(pl, pn);
     }
     *o = Offsets_Pixel(mode == 2);
     return DRay_Camera(camera, q[0], q[1]);
@@ -212,7 +212,7 @@ __kernel void Probe_Footprint(__global const BvhNode* nodes, __global const Prim
     int i = get_global_id(0);
     if (i >= n) return;
     Offsets o;
-    DRay ray = Probe_Ray(camera, in + 6 * i, mode, h, 1e-4f, &o);
+    DRay ray = Probe_Ray(camera, in + 6 * i, mode, h, &o);
     SceneRef s = {nodes, prims};
     Footprint f = Footprint_Closest(s, &ray, &o);
     __global int* w = out_i + 18 * i;
@@ -233,10 +233,9 @@ __kernel void Probe_Path(__global const BvhNode* nodes, __global const Prim* pri
     int i = get_global_id(0);
     if (i >= n) return;
     Offsets o;
-    float eps = 1e-4f;
-    DRay ray = Probe_Ray(camera, in + 6 * i, mode, h, eps, &o);
+    DRay ray = Probe_Ray(camera, in + 6 * i, mode, h, &o);
     SceneRef s = {nodes, prims};
-    PathPrediction p = Predict_Path(s, materials, ray, &o, max_hops, eps, refract_bits);
+    PathPrediction p = Predict_Path(s, materials, ray, &o, max_hops, refract_bits);
     __global int* w = out_i + 12 * i;
     w[0] = (int)p.disagree;
     w[1] = (int)p.code;

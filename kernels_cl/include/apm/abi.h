@@ -124,16 +124,15 @@ typedef struct EmitBatch {
     int refine;        // 1: predict at the cell's corners, queue disagreeing cells
     uint seed;
     int max_bounces;
-    int num_targets;  // caustic targets (for the balance weight)
-    int capacity;     // photon buffer capacity
-    float ray_epsilon;
+    int num_targets;     // caustic targets (for the balance weight)
+    int capacity;        // photon buffer capacity
     float power_scale;   // global: pi A (area) or 4 pi (point), times the cell's measure
     int queue_capacity;  // refinement queue capacity
     int max_depth;       // cells at this depth are never refined
     // Caustic map: a cell is refined too when its neighbouring photons are predicted to
     // land further apart than this on the receiving surface (scene units; 0: off).
     float spread_limit;
-    int pad0;
+    int pad0, pad1;
 } EmitBatch;
 
 // One emission cell: a rectangle of the direction domain and the point on the light
@@ -167,10 +166,6 @@ typedef struct CausticTarget {
 #define APM_SUBSAMPLE_INDEX_MASK 0xffff
 #define APM_SUBSAMPLE_PACK(index, side) ((index) | ((side) << APM_SUBSAMPLE_SIDE_SHIFT))
 
-// Shadow rays stop this fraction short of the light, so that the light's own surface
-// does not occlude it.
-#define APM_SHADOW_EPSILON 1e-4f
-
 // ---- Predictions ----
 // Neighbour offsets per prediction (the lanes of a float8).
 #define APM_MAX_OFFSETS 8
@@ -196,7 +191,6 @@ typedef struct EyeParams {
     int max_hits;     // hit-record slots per sub-sample
     int max_specular_depth;
     float min_throughput;  // specular branches below this weight are dropped
-    float ray_epsilon;
     uint seed;
     int num_lights;
     int light_samples_x;  // m = light_samples_x * light_samples_y stratified samples
@@ -205,7 +199,7 @@ typedef struct EyeParams {
     int adaptive_light;  // 1: m samples only where a light test's prediction disagrees
     int aa_midpoints;    // 1: AA predicts at the pixel's edge midpoints too
     float highlight_threshold;  // Phong lobe value, relative to its peak
-    int pad;
+    int pad0, pad1;
 } EyeParams;
 
 // Eye_Inspect's report on one pixel, for the viewer's inspector: its centre path's
@@ -286,16 +280,16 @@ APM_ABI_LAYOUT(Camera, 64, origin, 0, width, 12, forward, 16, height, 28, right,
 APM_ABI_LAYOUT(Photon, 32, position, 0, normal_oct, 12, power, 16, info, 28);
 APM_ABI_LAYOUT(EmitBatch, 64, light, 0, map, 4, target, 8, num_cells, 12, coarse_cells,
                16, refine, 20, seed, 24, max_bounces, 28, num_targets, 32, capacity, 36,
-               ray_epsilon, 40, power_scale, 44, queue_capacity, 48, max_depth, 52,
-               spread_limit, 56, pad0, 60);
+               power_scale, 40, queue_capacity, 44, max_depth, 48, spread_limit, 52, pad0,
+               56, pad1, 60);
 APM_ABI_LAYOUT(PhotonCell, 48, u0, 0, v0, 4, du, 8, dv, 12, pos_u, 16, pos_v, 20, path,
                24, depth, 28, flags, 32, pad0, 36, pad1, 40, pad2, 44);
 APM_ABI_LAYOUT(CausticTarget, 32, center, 0, radius, 12, cells, 16, pad0, 20, pad1, 24,
                pad2, 28);
 APM_ABI_LAYOUT(EyeParams, 64, first_pixel, 0, num_pixels, 4, aa_n, 8, max_hits, 12,
-               max_specular_depth, 16, min_throughput, 20, ray_epsilon, 24, seed, 28,
-               num_lights, 32, light_samples_x, 36, light_samples_y, 40, num_samples, 44,
-               adaptive_light, 48, aa_midpoints, 52, highlight_threshold, 56, pad, 60);
+               max_specular_depth, 16, min_throughput, 20, seed, 24, num_lights, 28,
+               light_samples_x, 32, light_samples_y, 36, num_samples, 40, adaptive_light,
+               44, aa_midpoints, 48, highlight_threshold, 52, pad0, 56, pad1, 60);
 APM_ABI_LAYOUT(HitRecord, 64, position, 0, material, 12, normal, 16, pixel, 28, weight,
                32, sample, 44, wo, 48, pad, 60);
 APM_ABI_LAYOUT(PixelInspect, 624, points, 0, hops, 4, disagree, 8, refract_bits, 12, dx,

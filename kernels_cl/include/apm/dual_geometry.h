@@ -9,6 +9,7 @@
 #include "apm/camera.h"
 #include "apm/dual.h"
 #include "apm/geometry.h"
+#include "apm/ray_offset.h"
 
 typedef struct DRay {
     DVec3 o, d;  // d is unit, so its derivatives keep d.d = 1 to the order carried
@@ -17,9 +18,10 @@ typedef struct DRay {
 
 // A centre hit with derivatives.
 typedef struct DHit {
-    Dual t;      // distance along the ray
-    Dual u, v;   // quad/triangle parameters of the hit point (sphere: 0)
-    DVec3 x;     // hit point
+    Dual t;          // distance along the ray
+    Dual u, v;       // quad/triangle parameters of the hit point (sphere: 0)
+    DVec3 x;         // hit point: its value recomputed from the surface (ray_offset.h)
+    float3 x_error;  // bound on the value's round-off (ray_offset.h)
     DVec3 n;     // unit geometric normal, not flipped towards the ray (as Prim_Normal)
     int prim;    // index into the BVH-ordered primitive array, -1 on a miss
     int object;  // Prim.object of that primitive, -1 on a miss
@@ -27,12 +29,12 @@ typedef struct DHit {
 
 // ---- Seeded rays ----
 // Photon (docs/METHOD.md §2): seed PN = PL + VD with identity Jacobian, origin PL
-// fixed, direction normalize(PN - PL).
-APM_INLINE DRay DRay_Photon(float3 origin, float3 seed_point, float tmin) {
+// fixed (already offset off the light, ray_offset.h), direction normalize(PN - PL).
+APM_INLINE DRay DRay_Photon(float3 origin, float3 seed_point) {
     DRay r;
     r.o = DVec3_Const(origin);
     r.d = DVec3_Normalize(DVec3_AddF(DVec3_Seed(seed_point), -origin));
-    r.tmin = tmin;
+    r.tmin = 0.0f;
     r.tmax = INFINITY;
     return r;
 }
@@ -175,6 +177,12 @@ APM_INLINE void DHit_Finish(DHit* h, __global const Prim* prims, const DRay* ray
     __global const Prim* p = prims + h->prim;
     h->object = p->object;
     h->x = DVec3_Add(ray->o, DVec3_MulD(ray->d, h->t));
+    // The value as the plain kernels compute it, for a robust spawn; the derivatives stay
+    // those of o + t d.
+    float3 x = Prim_HitPoint(p, DVec3_Value(h->x), h->u.s0, h->v.s0, &h->x_error);
+    h->x.x.s0 = x.x;
+    h->x.y.s0 = x.y;
+    h->x.z.s0 = x.z;
     if (p->type == APM_PRIM_SPHERE)
         h->n = DVec3_Scale(DVec3_AddF(h->x, -F3(p->p0)), 1.0f / p->e1.x);
     else
@@ -189,15 +197,27 @@ APM_INLINE DVec3 DHit_FacingNormal(const DHit* h, const DRay* in, bool* front) {
     return *front ? h->n : DVec3_Neg(h->n);
 }
 
-// Mirror (or dielectric) reflection; the origin is lifted eps off the surface on the
-// incident side and tmin = eps, as the engine's kernels do.
-APM_INLINE DRay DRay_Reflect(const DRay* in, const DHit* h, float eps) {
+// The origin of a continuation leaving hit h in direction w: the hit point with its
+// value offset off the surface (ray_offset.h). The offset is a constant shift, so the
+// origin's derivatives stay those of the hit point.
+APM_INLINE DVec3 DHit_SpawnOrigin(const DHit* h, DVec3 n, DVec3 w) {
+    float3 o =
+        Offset_RayOrigin(DVec3_Value(h->x), h->x_error, DVec3_Value(n), DVec3_Value(w));
+    DVec3 r = h->x;
+    r.x.s0 = o.x;
+    r.y.s0 = o.y;
+    r.z.s0 = o.z;
+    return r;
+}
+
+// Mirror (or dielectric) reflection, traced from tmin = 0.
+APM_INLINE DRay DRay_Reflect(const DRay* in, const DHit* h) {
     bool front;
     DVec3 n = DHit_FacingNormal(h, in, &front);
     DRay r;
-    r.o = DVec3_Add(h->x, DVec3_Scale(n, eps));
     r.d = DVec3_Reflect(in->d, n);
-    r.tmin = eps;
+    r.o = DHit_SpawnOrigin(h, n, r.d);
+    r.tmin = 0.0f;
     r.tmax = INFINITY;
     return r;
 }
@@ -205,15 +225,15 @@ APM_INLINE DRay DRay_Reflect(const DRay* in, const DHit* h, float eps) {
 // Dielectric refraction (ior: the material's; entering or leaving decided on the centre).
 // *info gets the Fresnel reflectance, sin^2 of the transmitted angle and the TIR flag; at
 // TIR the returned ray has a zero direction and must not be traced.
-APM_INLINE DRay DRay_Refract(const DRay* in, const DHit* h, float ior, float eps,
-                             DRefract* info) {
+APM_INLINE DRay DRay_Refract(const DRay* in, const DHit* h, float ior, DRefract* info) {
     bool front;
     DVec3 n = DHit_FacingNormal(h, in, &front);
     *info = DVec3_Refract(in->d, n, front ? 1.0f / ior : ior);
     DRay r;
-    r.o = DVec3_Sub(h->x, DVec3_Scale(n, eps));
     r.d = info->d;
-    r.tmin = eps;
+    // Into the surface (a zero direction at TIR is never traced).
+    r.o = DHit_SpawnOrigin(h, n, DVec3_Neg(n));
+    r.tmin = 0.0f;
     r.tmax = INFINITY;
     return r;
 }

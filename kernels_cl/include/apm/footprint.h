@@ -268,7 +268,7 @@ APM_INLINE bool ShadowWalk_Leaf(SceneRef s, __global const BvhNode* n, ShadowWal
 APM_BVH_WALK(Shadow_Walk, ShadowWalk, ShadowWalk_Box, ShadowWalk_Leaf)
 
 // Is the segment from -> to blocked (a hit in (tmin, (1 - APM_SHADOW_EPSILON) |to -
-// from|), shade.cl's stop short of the light's own surface), and at which offsets is it
+// from|), as shade.cl's shadow rays: ray_offset.h), and at which offsets is it
 // predicted blocked; both end points may move with the seed (for the area light only
 // `to` does).
 APM_INLINE ShadowFootprint Footprint_Occluded(SceneRef s, DVec3 from, DVec3 to,
@@ -333,8 +333,7 @@ typedef struct PathPrediction {
 // offset's predicted object (Footprint.object), for the viewer's inspector.
 APM_INLINE PathPrediction Predict_PathHops(SceneRef s, __global const Material* materials,
                                            DRay ray, const Offsets* o, int max_hops,
-                                           float eps, uint refract_bits,
-                                           int8* hop_objects) {
+                                           uint refract_bits, int8* hop_objects) {
     PathPrediction r;
     r.disagree = 0u;
     r.code = APM_PATH_CODE_INIT;
@@ -357,11 +356,11 @@ APM_INLINE PathPrediction Predict_PathHops(SceneRef s, __global const Material* 
         if (!Material_IsSpecular(m->type)) break;
         if (m->type == APM_MAT_DIELECTRIC && ((refract_bits >> dielectric++) & 1u)) {
             DRefract info;
-            DRay t = DRay_Refract(&ray, &f.hit, m->ior, eps, &info);
+            DRay t = DRay_Refract(&ray, &f.hit, m->ior, &info);
             r.disagree |= Predict_Crossings(info.sin2_t, 1.0f, o);
-            ray = info.tir ? DRay_Reflect(&ray, &f.hit, eps) : t;
+            ray = info.tir ? DRay_Reflect(&ray, &f.hit) : t;
         } else {
-            ray = DRay_Reflect(&ray, &f.hit, eps);
+            ray = DRay_Reflect(&ray, &f.hit);
         }
     }
     return r;
@@ -369,8 +368,8 @@ APM_INLINE PathPrediction Predict_PathHops(SceneRef s, __global const Material* 
 
 APM_INLINE PathPrediction Predict_Path(SceneRef s, __global const Material* materials,
                                        DRay ray, const Offsets* o, int max_hops,
-                                       float eps, uint refract_bits) {
-    return Predict_PathHops(s, materials, ray, o, max_hops, eps, refract_bits, 0);
+                                       uint refract_bits) {
+    return Predict_PathHops(s, materials, ray, o, max_hops, refract_bits, 0);
 }
 
 // ---- Area light: shade, shadow and highlight (docs/METHOD.md §4) ----
@@ -417,7 +416,13 @@ APM_INLINE LightPrediction Predict_AreaLight(SceneRef s, __global const Light* l
     r.shade_diff = Mask_Bits(lit ^ (int8)(r.shade ? -1 : 0)) & all;
     // ---- shadow (cast shadow) ----
     if (r.shade || r.shade_diff) {
-        ShadowFootprint sf = Footprint_Occluded(s, DVec3_Const(x), l, &o, tmin);
+        // The segment ends where shade.cl's does: l offset towards x (a constant shift).
+        float3 end = Light_ShadowEnd(light, DVec3_Value(l), x);
+        DVec3 l_end = l;
+        l_end.x.s0 = end.x;
+        l_end.y.s0 = end.y;
+        l_end.z.s0 = end.z;
+        ShadowFootprint sf = Footprint_Occluded(s, DVec3_Const(x), l_end, &o, tmin);
         r.shadow = sf.occluded;
         r.shadow_diff = (r.shadow ? ~sf.mask : sf.mask) & all;
         r.nodes = sf.nodes;

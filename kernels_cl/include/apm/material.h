@@ -4,6 +4,7 @@
 #define APM_MATERIAL_H
 
 #include "apm/math.h"
+#include "apm/ray_offset.h"
 
 APM_INLINE float3 Reflect(float3 d, float3 n) { return d - 2.0f * dot(d, n) * n; }
 
@@ -51,18 +52,14 @@ APM_INLINE Specular Specular_At(__global const Material* m, float3 d, float3 n,
     return sp;
 }
 
-// The continuation from hit point x: the refracted direction (refract; needs
-// fresnel < 1) or the reflected one, its origin eps off the surface on the side it
-// leaves to.
-APM_INLINE void Specular_Continue(float3 x, float3 d, float3 n, Specular sp, bool refract,
-                                  float eps, float3* o_out, float3* d_out) {
-    if (refract) {
-        *d_out = Refract(d, n, sp.eta);
-        *o_out = x - n * eps;
-    } else {
-        *d_out = Reflect(d, n);
-        *o_out = x + n * eps;
-    }
+// The continuation from hit point x (within p_error of the surface): the refracted
+// direction (refract; needs fresnel < 1) or the reflected one, its origin offset off the
+// surface on the side it leaves to (ray_offset.h; trace it from tmin = 0).
+APM_INLINE void Specular_Continue(float3 x, float3 p_error, float3 d, float3 n,
+                                  Specular sp, bool refract, float3* o_out,
+                                  float3* d_out) {
+    *d_out = refract ? Refract(d, n, sp.eta) : Reflect(d, n);
+    *o_out = Offset_RayOrigin(x, p_error, n, *d_out);
 }
 
 // The diffuse part of a shading point's BRDF times pi (its "albedo"), which the
