@@ -1,4 +1,4 @@
-// Robust ray origins (docs/METHOD.md, "Spawning rays"): a hit point is recomputed from
+// Robust ray origins (docs/METHOD.md §6, "Spawning rays"): a hit point is recomputed from
 // its surface with a conservative bound on its round-off, and a ray leaving it starts
 // from the point pushed along the geometric normal just past that bound, on the side it
 // leaves to (Pharr, Jakob and Humphreys, Physically Based Rendering, 4th ed., 2023,
