@@ -26,7 +26,9 @@ from apm import abi
 from test_dual_common import ORDERS, empty, launch, probe, read, to_device
 
 MAX_HOPS = 8
-EPS = 1e-4
+# float64's stand-in for ray_offset.h's origin offsets (~1e-6 in this unit-sized room): a
+# continuation starts this far off the surface, on the side it leaves to, at tmin = 0.
+EPS = 1e-6
 MAT_DIFFUSE, MAT_MIRROR, MAT_GLASS, MAT_PHONG, MAT_EMITTER = range(5)
 IOR = 1.5
 
@@ -181,7 +183,7 @@ def classify(scene, o, d, tmin, refract_bits=0, max_hops=MAX_HOPS, rays=False):
         new_o = np.where(refr_ok[:, None], x - EPS * nf, x + EPS * nf)
         o = np.where(alive[:, None], new_o, o)
         d = np.where(alive[:, None], new_d, d)
-        tmin[:] = EPS
+        tmin[:] = 0
     return (classes, hop_rays) if rays else classes
 
 
@@ -351,10 +353,10 @@ def photon_case(scene, case):
             pts = pn64[:, None] + f * offsets
             d = _normalize(pts - pl64[:, None]).reshape(-1, 3)
             o = np.repeat(pl64, 4, axis=0)
-            c, r = classify(scene, o, d, EPS, bits, rays=True)
+            c, r = classify(scene, o, d, 0.0, bits, rays=True)
             return c.reshape(n, 4, MAX_HOPS), r.reshape(n, 4, MAX_HOPS, 7)
 
-        centre = classify(scene, pl64, _normalize(pn64 - pl64), EPS, bits)
+        centre = classify(scene, pl64, _normalize(pn64 - pl64), 0.0, bits)
         _truth_cache[case] = (np.concatenate([pl32, pn], 1), centre, truth_edges(classes_at))
     return _truth_cache[case]
 
@@ -403,7 +405,7 @@ def test_small_sphere_missed_by_the_centre_is_found(ctx, queue, order):
     # The truth: only the corner ray hits the small sphere.
     o = np.repeat(pl[None], 5, 0)
     d = _normalize(np.concatenate([vd, vd + off]))
-    truth = classify(s, o, d, EPS)[:, 0]
+    truth = classify(s, o, d, 0.0)[:, 0]
     assert truth[0] == 0 and truth[1 + corner] == 9
     assert all(truth[1 + k] == 0 for k in range(4) if k != corner)
     assert out_i[0, 4] == 0  # centre: the floor

@@ -171,10 +171,10 @@ __kernel void Probe_Intersect(__global const Prim* prims, __global const float* 
     Dual_Store(h.v, w + 50);
     Store3(h.x, w + 60);
     Store3(h.n, w + 90);
-    DRay refl = DRay_Reflect(&ray, &h, 1e-4f);
+    DRay refl = DRay_Reflect(&ray, &h);
     Store3(refl.d, w + 120);
     DRefract info;
-    DRay refr = DRay_Refract(&ray, &h, ior, 1e-4f, &info);
+    DRay refr = DRay_Refract(&ray, &h, ior, &info);
     Store3(refr.d, w + 150);
     Dual_Store(info.fresnel, w + 180);
     flags[2 * i + 1] = info.tir;
