@@ -9,14 +9,6 @@
 #include "apm/camera.h"
 #include "apm/material.h"
 
-// ---- The one place where secondary and shadow rays are offset from surfaces ----
-// x: the hit point, n: the unit normal on the side the ray leaves to.
-APM_INLINE float3 PT_SpawnOrigin(float3 x, float3 n, float eps) { return x + n * eps; }
-
-// A shadow ray from its spawned origin to a point on a light `dist` away stops short of
-// the light, so that the light's own surface does not occlude it.
-APM_INLINE float PT_ShadowTmax(float dist) { return dist * (1.0f - APM_SHADOW_EPSILON); }
-
 APM_INLINE float PT_PowerHeuristic(float a, float b) {
     float a2 = a * a, b2 = b * b;
     return a2 / (a2 + b2);
@@ -76,13 +68,14 @@ APM_INLINE bool PT_BsdfSample(__global const Material* m, PT_Lobes l, float3 n, 
 // ---- Next-event estimation: every light, one sample each ----
 APM_INLINE float3 PT_LightSample(SceneRef s, __global const Light* light,
                                  __global const Material* m, PT_Lobes lobes, float3 x,
-                                 float3 n, float3 wo, float eps, Rng* rng, int* rays) {
-    float3 o = PT_SpawnOrigin(x, n, eps);
+                                 float3 x_err, float3 n, float3 wo, Rng* rng, int* rays) {
+    // Robust origins and ends (ray_offset.h), as shade.cl's shadow rays.
+    float3 o = Offset_RayOrigin(x, x_err, n, n);
     float u1 = Rng_Next(rng), u2 = Rng_Next(rng);
     float3 target = light->type == APM_LIGHT_POINT
                         ? F3(light->p0)
                         : F3(light->p0) + u1 * F3(light->e1) + u2 * F3(light->e2);
-    float3 to_l = target - o;
+    float3 to_l = Light_ShadowEnd(light, target, o) - o;
     float d2 = dot(to_l, to_l);
     float dist = sqrt(d2);
     float3 wi = to_l / dist;
@@ -99,7 +92,7 @@ APM_INLINE float3 PT_LightSample(SceneRef s, __global const Light* light,
         float pdf_bsdf = PT_BsdfPdf(m, lobes, n, wo, wi);
         g = cos_x / pdf_light * PT_PowerHeuristic(pdf_light, pdf_bsdf);
     }
-    Ray ray = {o, wi, 0.0f, PT_ShadowTmax(dist)};
+    Ray ray = {o, wi, 0.0f, dist * (1.0f - APM_SHADOW_EPSILON)};
     ++*rays;
     if (Bvh_Traverse(s, &ray, true).prim >= 0) return (float3)(0.0f);
     return Material_Brdf(m, n, wo, wi) * le * g;
@@ -113,8 +106,8 @@ typedef struct PT_Sample {
 // One path through pixel coordinates (x, y).
 APM_INLINE PT_Sample PT_Path(SceneRef s, __global const Material* materials,
                              __global const Light* lights, __global const Camera* camera,
-                             int num_lights, int max_depth, int rr_depth, float eps,
-                             float x, float y, Rng* rng) {
+                             int num_lights, int max_depth, int rr_depth, float x,
+                             float y, Rng* rng) {
     PT_Sample out = {(float3)(0.0f), 1, 0, 0};
     Ray ray;
     ray.o = F3(camera->origin);
@@ -153,7 +146,7 @@ APM_INLINE PT_Sample PT_Path(SceneRef s, __global const Material* materials,
             bool refract = Rng_Next(rng) >= sp.fresnel;
             if (refract || m->type == APM_MAT_MIRROR) throughput *= F3(m->color0);
             float3 d = refract ? Refract(ray.d, sh.n, sp.eta) : Reflect(ray.d, sh.n);
-            ray.o = PT_SpawnOrigin(sh.x, refract ? -sh.n : sh.n, eps);
+            ray.o = Offset_RayOrigin(sh.x, sh.err, sh.n, d);
             ray.d = d;
             pdf_bsdf = 0.0f;
         } else {
@@ -161,14 +154,14 @@ APM_INLINE PT_Sample PT_Path(SceneRef s, __global const Material* materials,
             if (lobes.p_diffuse + lobes.p_glossy <= 0.0f) break;  // black
             for (int li = 0; li < num_lights; ++li)
                 out.radiance +=
-                    throughput * PT_LightSample(s, lights + li, m, lobes, sh.x, sh.n, wo,
-                                                eps, rng, &out.shadow);
+                    throughput * PT_LightSample(s, lights + li, m, lobes, sh.x, sh.err,
+                                                sh.n, wo, rng, &out.shadow);
             float3 wi;
             if (!PT_BsdfSample(m, lobes, sh.n, wo, rng, &wi)) break;
             pdf_bsdf = PT_BsdfPdf(m, lobes, sh.n, wo, wi);
             if (pdf_bsdf <= 0.0f) break;
             throughput *= Material_Brdf(m, sh.n, wo, wi) * (dot(sh.n, wi) / pdf_bsdf);
-            ray.o = PT_SpawnOrigin(sh.x, sh.n, eps);
+            ray.o = Offset_RayOrigin(sh.x, sh.err, sh.n, wi);
             ray.d = wi;
         }
         // Russian roulette by throughput: unbiased, so no depth truncation is needed.
@@ -177,7 +170,7 @@ APM_INLINE PT_Sample PT_Path(SceneRef s, __global const Material* materials,
             if (q <= 0.0f || Rng_Next(rng) >= q) break;
             throughput /= q;
         }
-        ray.tmin = eps;
+        ray.tmin = 0.0f;  // the offset origin is off the surface
         ray.tmax = INFINITY;
         ++out.bounce;
     }
@@ -191,7 +184,7 @@ __kernel void Path_Trace(__global const BvhNode* nodes, __global const Prim* pri
                          __global const Material* materials, __global const Light* lights,
                          __global const Camera* camera, int num_lights, int first_pixel,
                          int num_pixels, int spp, int max_depth, int rr_depth, uint seed,
-                         float eps, __global float* mean, __global float* variance,
+                         __global float* mean, __global float* variance,
                          __global volatile int* rays) {
     int i = get_global_id(0);
     if (i >= num_pixels) return;
@@ -205,7 +198,7 @@ __kernel void Path_Trace(__global const BvhNode* nodes, __global const Prim* pri
         Rng rng = Rng_Init(seed ^ 0x7061746bU, (uint)pixel, (uint)k);
         float x = px + Rng_Next(&rng), y = py + Rng_Next(&rng);
         PT_Sample smp = PT_Path(s, materials, lights, camera, num_lights, max_depth,
-                                rr_depth, eps, x, y, &rng);
+                                rr_depth, x, y, &rng);
         float3 delta = smp.radiance - mu;
         mu += delta / (float)(k + 1);
         m2 += delta * (smp.radiance - mu);

@@ -32,7 +32,7 @@ RenderResult ReferenceIntegrator::render_pass(const PassSpec& pass,
                             sizeof(zero), zero);
         set_args(trace_, dev.nodes, dev.prims, dev.materials, dev.lights, dev.camera,
                  dev.num_lights, first, count, ps.spp, ps.max_depth, ps.rr_depth,
-                 pass.seed, ctx_.scene.ray_epsilon, mean, variance, counters);
+                 pass.seed, mean, variance, counters);
         auto& q = cl.queue();
         q.enqueueNDRangeKernel(trace_, cl::NullRange, global_range(count),
                                cl::NDRange(kLocalSize));

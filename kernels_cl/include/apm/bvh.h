@@ -4,6 +4,7 @@
 #define APM_BVH_H
 
 #include "apm/geometry.h"
+#include "apm/ray_offset.h"
 
 #define APM_BVH_STACK 64
 
@@ -109,7 +110,8 @@ APM_INLINE Hit Bvh_Traverse(SceneRef s, const Ray* ray, bool any_hit) {
 
 // ---- A closest hit as shading sees it ----
 typedef struct SurfaceHit {
-    float3 x;    // the hit point
+    float3 x;    // the hit point, recomputed from the surface (Prim_HitPoint)
+    float3 err;  // its absolute error bound, for Offset_RayOrigin
     float3 n;    // unit geometric normal, flipped to face the incoming ray
     bool front;  // the ray arrived on the geometric normal's side
     __global const Material* m;
@@ -120,7 +122,7 @@ APM_INLINE SurfaceHit Surface_At(SceneRef s, __global const Material* materials,
     SurfaceHit sh;
     __global const Prim* p = s.prims + h.prim;
     sh.m = materials + p->material;
-    sh.x = ray->o + h.t * ray->d;
+    sh.x = Prim_HitPoint(p, ray->o + h.t * ray->d, h.u, h.v, &sh.err);
     float3 ng = Prim_Normal(p, sh.x);
     sh.front = dot(ng, ray->d) < 0.0f;
     sh.n = sh.front ? ng : -ng;
