@@ -1,7 +1,10 @@
 #include "engine/cl/cl_context.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
+#include <algorithm>
+#include <cstdlib>
 #include <cstring>
 
 namespace apm {
@@ -15,38 +18,127 @@ const char* find_source(std::span<const kernels::KernelSource> library,
     throw ClError(fmt::format("no embedded kernel named '{}'", file));
 }
 
-}  // namespace
+struct Found {
+    cl::Device device;
+    DeviceInfo info;
+};
 
-ClContext::ClContext() {
-    std::vector<cl::Platform> platforms;
-    // clGetPlatformIDs fails (rather than returning none) when no ICD is installed.
-    cl_uint n = 0;
-    if (clGetPlatformIDs(0, nullptr, &n) != CL_SUCCESS || n == 0)
-        throw ClError(
-            "no OpenCL platform found (install pocl-opencl-icd: scripts/setup.sh does)");
-    cl::Platform::get(&platforms);
-    cl::Device chosen;
-    bool found = false;
-    const cl_device_type kinds[] = {CL_DEVICE_TYPE_CPU, CL_DEVICE_TYPE_ALL};
-    for (cl_device_type type : kinds) {
-        for (auto& p : platforms) {
-            std::vector<cl::Device> devices;
-            if (p.getDevices(type, &devices) != CL_SUCCESS || devices.empty()) continue;
-            chosen = devices.front();
-            platform_name_ = p.getInfo<CL_PLATFORM_NAME>();
-            found = true;
-            break;
-        }
-        if (found) break;
-    }
-    if (!found) throw ClError("no OpenCL device found (install pocl-opencl-icd)");
-    device_ = chosen;
-    context_ = cl::Context(device_);
-    queue_ = cl::CommandQueue(context_, device_);
+const char* type_name(cl_device_type t) {
+    if (t & CL_DEVICE_TYPE_CPU) return "cpu";
+    if (t & CL_DEVICE_TYPE_GPU) return "gpu";
+    if (t & CL_DEVICE_TYPE_ACCELERATOR) return "accelerator";
+    return "other";
 }
 
-std::string ClContext::description() const {
-    return fmt::format("{} / {}", platform_name_, device_.getInfo<CL_DEVICE_NAME>());
+// Every device in index order, with its handle.
+std::vector<Found> enumerate() {
+    std::vector<Found> out;
+    // clGetPlatformIDs fails (rather than returning none) when no ICD is installed.
+    cl_uint n = 0;
+    if (clGetPlatformIDs(0, nullptr, &n) != CL_SUCCESS || n == 0) return out;
+    std::vector<cl::Platform> platforms;
+    cl::Platform::get(&platforms);
+    for (auto& p : platforms) {
+        std::vector<cl::Device> devices;
+        if (p.getDevices(CL_DEVICE_TYPE_ALL, &devices) != CL_SUCCESS) continue;
+        for (auto& d : devices) {
+            DeviceInfo i;
+            i.index = static_cast<int>(out.size());
+            i.platform = p.getInfo<CL_PLATFORM_NAME>();
+            i.name = d.getInfo<CL_DEVICE_NAME>();
+            i.type = type_name(d.getInfo<CL_DEVICE_TYPE>());
+            i.compute_units = d.getInfo<CL_DEVICE_MAX_COMPUTE_UNITS>();
+            i.global_memory = d.getInfo<CL_DEVICE_GLOBAL_MEM_SIZE>();
+            i.max_allocation = d.getInfo<CL_DEVICE_MAX_MEM_ALLOC_SIZE>();
+            i.max_work_group = d.getInfo<CL_DEVICE_MAX_WORK_GROUP_SIZE>();
+            i.version = d.getInfo<CL_DEVICE_VERSION>();
+            out.push_back({d, i});
+        }
+    }
+    return out;
+}
+
+bool is_index(std::string_view s) {
+    return !s.empty() && s.size() <= 6 &&
+           std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
+}
+
+std::string available(const std::vector<Found>& all) {
+    std::vector<std::string> items;
+    for (const auto& f : all)
+        items.push_back(
+            fmt::format("{} {} '{}'", f.info.index, f.info.type, f.info.name));
+    return fmt::format("{}", fmt::join(items, ", "));
+}
+
+}  // namespace
+
+std::string DeviceInfo::description() const {
+    return fmt::format("{} / {}", platform, name);
+}
+
+std::vector<DeviceInfo> list_devices() {
+    std::vector<DeviceInfo> out;
+    for (auto& f : enumerate()) out.push_back(f.info);
+    return out;
+}
+
+void check_device_spec(std::string_view spec) {
+    if (spec.empty() || spec == "cpu" || spec == "gpu" || spec == "accelerator" ||
+        is_index(spec))
+        return;
+    throw std::invalid_argument(fmt::format(
+        "'{}' is not a device: expected cpu, gpu, accelerator or a device index "
+        "(apm-engine info --devices lists them)",
+        spec.substr(0, 40)));
+}
+
+ClContext::ClContext(std::string_view spec) {
+    std::string from = "--device";
+    if (spec.empty()) {
+        const char* env = std::getenv(kDeviceEnv);
+        if (env && *env) {
+            spec = env;
+            from = kDeviceEnv;
+            try {
+                check_device_spec(spec);
+            } catch (const std::invalid_argument& e) {
+                throw ClError(fmt::format("{}: {}", kDeviceEnv, e.what()));
+            }
+        }
+    }
+    const std::vector<Found> all = enumerate();
+    if (all.empty())
+        throw ClError(
+            "no OpenCL platform found (install pocl-opencl-icd: scripts/setup.sh does)");
+    const Found* chosen = nullptr;
+    if (spec.empty()) {  // the first CPU device, else the first of any kind
+        for (const auto& f : all)
+            if (f.info.type == "cpu" && !chosen) chosen = &f;
+        if (!chosen) chosen = &all.front();
+    } else if (is_index(spec)) {
+        const size_t i = std::stoul(std::string(spec));
+        if (i >= all.size())
+            throw ClError(fmt::format("{} {}: there is no device {} (devices: {})", from,
+                                      spec, i, available(all)));
+        chosen = &all[i];
+    } else {
+        for (const auto& f : all)
+            if (f.info.type == spec && !chosen) chosen = &f;
+        if (!chosen)
+            throw ClError(fmt::format("{} {}: no OpenCL {} device (devices: {})", from,
+                                      spec, spec, available(all)));
+    }
+    device_ = chosen->device;
+    info_ = chosen->info;
+    // Every kernel is launched in work-groups of kLocalSize (engine/cl/device_scene.h).
+    if (info_.max_work_group < kLocalSize)
+        throw ClError(
+            fmt::format("device {} '{}' allows work-groups of at most {} work-items; the "
+                        "kernels use {}",
+                        info_.index, info_.name, info_.max_work_group, kLocalSize));
+    context_ = cl::Context(device_);
+    queue_ = cl::CommandQueue(context_, device_);
 }
 
 cl::Program ClContext::build(const std::string& file, const std::string& extra) const {

@@ -1,10 +1,13 @@
-// The OpenCL device (PoCL's CPU device preferred) and the building of the embedded
-// kernel programs. Every OpenCL failure becomes a ClError with a readable message.
+// The OpenCL device (PoCL's CPU device by default, or the one the user chose) and the
+// building of the embedded kernel programs. Every OpenCL failure becomes a ClError with
+// a readable message. docs/DEVICES.md lists what the kernels assume of a device.
 #pragma once
 
 #include <CL/opencl.hpp>
+#include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "engine/cl/kernel_sources.h"
@@ -16,11 +19,41 @@ class ClError : public std::runtime_error {
     using std::runtime_error::runtime_error;
 };
 
+// A fixed work-group size: PoCL generates machine code per (kernel, local size), so a
+// varying size would recompile (docs/PERFORMANCE.md, "PoCL pitfalls", 3). A device must
+// allow it (docs/DEVICES.md).
+constexpr size_t kLocalSize = 64;
+
+// One OpenCL device as `apm-engine info --devices` lists it. `index` counts the devices
+// of every platform in platform order: the INDEX of --device and APM_DEVICE.
+struct DeviceInfo {
+    int index = 0;
+    std::string platform, name, type;  // type: cpu, gpu, accelerator or other
+    uint32_t compute_units = 0;
+    uint64_t global_memory = 0, max_allocation = 0;  // bytes
+    size_t max_work_group = 0;
+    std::string version;  // the device's OpenCL version string
+    // "Platform / device", for the stats and `apm-engine info`.
+    std::string description() const;
+};
+
+// Every device of every platform; empty when no OpenCL platform is installed.
+std::vector<DeviceInfo> list_devices();
+
+// Throws std::invalid_argument unless `spec` is a device choice: cpu, gpu,
+// accelerator, a device index, or empty (the default).
+void check_device_spec(std::string_view spec);
+
+// The environment variable that chooses the device when no --device is given.
+inline constexpr const char* kDeviceEnv = "APM_DEVICE";
+
 class ClContext {
   public:
-    // Picks the first CPU device (PoCL), else the first device of any kind; throws
-    // ClError when there is none (with a hint at the package that provides one).
-    ClContext();
+    // Opens the device `spec` names (check_device_spec); an empty spec reads APM_DEVICE,
+    // and when that is unset too picks the first CPU device (PoCL), else the first device
+    // of any kind. Throws ClError when the choice matches no device, naming those there
+    // are (or the package that provides one).
+    explicit ClContext(std::string_view spec = "");
 
     // Builds kernels_cl/FILE from the embedded sources with the base options of
     // kernels_cl/kernels.json plus `extra_options` (-D knobs). A failed build throws
@@ -37,13 +70,14 @@ class ClContext {
     const cl::Device& device() const { return device_; }
     cl::CommandQueue& queue() { return queue_; }
     // "Platform / device", for the stats and `apm-engine info`.
-    std::string description() const;
+    std::string description() const { return info_.description(); }
+    const DeviceInfo& info() const { return info_; }
 
   private:
     cl::Context context_;
     cl::Device device_;
     cl::CommandQueue queue_;
-    std::string platform_name_;
+    DeviceInfo info_;
 };
 
 // Buffer helpers: upload a vector (read-only), allocate, read back.

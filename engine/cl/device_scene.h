@@ -24,9 +24,6 @@ struct DeviceScene {
           num_lights(static_cast<int>(lights.size())) {}
 };
 
-// A fixed work-group size: PoCL generates machine code per (kernel, local size), so a
-// varying size would recompile (docs/PERFORMANCE.md, "PoCL pitfalls", 3).
-constexpr size_t kLocalSize = 64;
 inline cl::NDRange global_range(size_t n) {
     return cl::NDRange((n + kLocalSize - 1) / kLocalSize * kLocalSize);
 }

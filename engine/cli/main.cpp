@@ -29,6 +29,7 @@ struct CommonArgs {
     std::vector<std::string> sets;
     std::string mode;
     int seed = -1;
+    std::string device;  // --device: empty = APM_DEVICE, else the first CPU device
 };
 
 apm::Scene load(const CommonArgs& a) {
@@ -75,7 +76,7 @@ int cmd_render(const CommonArgs& a, const OutputArgs& o, bool quiet, int threads
     for (const auto& w : plan.warnings) spdlog::warn("{}", w);
     apm::cli::ProgressLine bar(!quiet && isatty(STDERR_FILENO));
     bar.update(-1, "device");
-    apm::ClContext cl;
+    apm::ClContext cl(a.device);
     apm::RenderResult r = apm::render(
         scene, plan, cl, [&](double f, const char* stage) { bar.update(f, stage); });
     bar.update(-1, "output");
@@ -111,8 +112,24 @@ int cmd_render(const CommonArgs& a, const OutputArgs& o, bool quiet, int threads
     return 0;
 }
 
-int cmd_info(const CommonArgs& a) {
+void print_devices() {
+    const std::vector<apm::DeviceInfo> devices = apm::list_devices();
+    if (devices.empty())
+        throw apm::ClError(
+            "no OpenCL platform found (install pocl-opencl-icd: scripts/setup.sh does)");
+    std::cout << "index  type         compute units  memory      platform / device\n";
+    for (const auto& d : devices)
+        std::cout << fmt::format(
+            "{:<6} {:<12} {:<14} {:<11} {}  ({})\n", d.index, d.type, d.compute_units,
+            fmt::format("{:.1f} GiB", d.global_memory / 1073741824.0), d.description(),
+            d.version);
+}
+
+int cmd_info(const CommonArgs& a, bool devices) {
+    if (devices) print_devices();
+    if (a.scene.empty()) return 0;
     apm::Scene scene = load(a);
+    apm::ClContext cl(a.device);  // a bad choice fails before anything is printed
     apm::CompiledScene cs = apm::compile_scene(scene);
     std::cout << fmt::format("scene      {}\n", scene.path);
     std::cout << fmt::format("image      {} x {}\n", scene.width, scene.height);
@@ -140,8 +157,8 @@ int cmd_info(const CommonArgs& a) {
     const apm::RenderPlan plan = apm::make_plan(scene);
     for (const auto& w : plan.warnings) spdlog::warn("{}", w);
     std::cout << "plan       " << plan.to_json().dump(2) << "\n";
-    apm::ClContext cl;
-    std::cout << fmt::format("opencl     {}\n", cl.description());
+    std::cout << fmt::format("opencl     device {}: {}\n", cl.info().index,
+                             cl.description());
     return 0;
 }
 
@@ -153,7 +170,8 @@ constexpr const char* kUsage =
     "usage: apm-engine render SCENE.yaml [-o OUT.exr|OUT.png|OUT.jpg] [--layers LIST]\n"
     "                         [--no-stats] [--dump-photons] [--mode "
     "adaptive|conventional]\n"
-    "       apm-engine info SCENE.yaml\n"
+    "                         [--device cpu|gpu|accelerator|INDEX]\n"
+    "       apm-engine info SCENE.yaml [--devices] | info --devices\n"
     "       apm-engine --version | --help";
 
 }  // namespace
@@ -193,7 +211,7 @@ int main(int argc, char** argv) {
         ->check(CLI::IsMember({"trace", "debug", "info", "warning", "error", "off"}));
 
     auto add_common = [&](CLI::App* c) {
-        c->add_option("scene", args.scene, "Scene file (YAML)")->required();
+        c->add_option("scene", args.scene, "Scene file (YAML)");
         c->add_option("--set", args.sets,
                       "Override a scene key by its dotted path, e.g. image.width=150 "
                       "(repeatable)");
@@ -201,6 +219,22 @@ int main(int argc, char** argv) {
             ->check(CLI::IsMember({"adaptive", "conventional"}));
         c->add_option("--seed", args.seed, "Random seed (overrides 'seed')")
             ->check(CLI::NonNegativeNumber);
+        c->add_option(
+             "--device", args.device,
+             fmt::format("OpenCL device: cpu | gpu | accelerator | INDEX (apm-engine "
+                         "info --devices lists them; default ${}, else the first "
+                         "CPU device)",
+                         apm::kDeviceEnv))
+            ->check(CLI::Validator(
+                [](std::string& spec) {
+                    try {
+                        apm::check_device_spec(spec);
+                        return std::string();
+                    } catch (const std::invalid_argument& e) {
+                        return std::string(e.what());
+                    }
+                },
+                "DEVICE"));
     };
     OutputArgs outputs;
     CLI::App* render = app.add_subcommand("render",
@@ -240,6 +274,9 @@ int main(int argc, char** argv) {
     CLI::App* info = app.add_subcommand(
         "info", "Print the validated scene, the render plan and the OpenCL device");
     add_common(info);
+    bool list_devices = false;
+    info->add_flag("--devices", list_devices,
+                   "List the OpenCL devices (SCENE is then optional)");
 
     try {
         app.parse(argc, argv);
@@ -262,11 +299,15 @@ int main(int argc, char** argv) {
         spdlog::error("a subcommand is required\n{}", kUsage);
         return 2;
     }
+    if (args.scene.empty() && !(info->parsed() && list_devices)) {
+        spdlog::error("scene is required\n{}", kUsage);
+        return 2;
+    }
     if (threads > 0)  // PoCL reads this when the platform is first opened
         setenv("POCL_MAX_PTHREAD_COUNT", std::to_string(threads).c_str(), 1);
     try {
         if (render->parsed()) return cmd_render(args, outputs, quiet, threads);
-        return cmd_info(args);
+        return cmd_info(args, list_devices);
     } catch (const apm::SceneError& e) {
         spdlog::error("{}", e.what());
     } catch (const apm::OutputError& e) {

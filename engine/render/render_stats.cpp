@@ -5,9 +5,12 @@
 namespace apm {
 
 void add_render_stats(nlohmann::json& st, const Scene& scene, const CompiledScene& cs,
-                      const RenderPlan& plan, const std::string& device) {
+                      const RenderPlan& plan, const DeviceInfo& device) {
     st["mode"] = to_string(plan.mode);
-    st["device"] = device;
+    st["device"] = device.description();
+    // Two devices can share a name (POCL_DEVICES="pthread pthread"): the index tells them
+    // apart.
+    st["device_index"] = device.index;
     st["image"] = {{"width", plan.width}, {"height", plan.height}};
     Vec3 light_total;
     for (const auto& l : cs.lights) light_total = light_total + light_power(l);

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "engine/cl/cl_context.h"
 #include "engine/render/compile.h"
 #include "engine/render/render_plan.h"
 #include "engine/scene/scene.h"
@@ -12,6 +13,6 @@
 namespace apm {
 
 void add_render_stats(nlohmann::json& stats, const Scene& scene, const CompiledScene& cs,
-                      const RenderPlan& plan, const std::string& device);
+                      const RenderPlan& plan, const DeviceInfo& device);
 
 }  // namespace apm

@@ -30,7 +30,7 @@ RenderResult render(const Scene& scene, const RenderPlan& plan, ClContext& cl,
     RenderResult result = integrator->render_pass({1, plan.seed}, progress);
 
     result.camera = cs.camera;
-    add_render_stats(result.stats, scene, cs, plan, cl.description());
+    add_render_stats(result.stats, scene, cs, plan, cl.info());
     result.stats["time_s"]["bvh"] = cs.bvh_seconds;
     result.stats["time_s"]["kernel_build"] = kernel_build;
     result.stats["time_s"]["total"] = since(t_total);
