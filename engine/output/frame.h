@@ -15,6 +15,9 @@ struct Frame {
     std::vector<float> photon_density;
 
     void resize(int w, int h);  // allocates every layer, zero-filled
+    // This frame, the mean of n - 1 passes, becomes the mean of n with `pass` (every
+    // layer; n = 1 copies it). Throws std::invalid_argument on a size mismatch.
+    void accumulate_mean(const Frame& pass, int n);
 };
 
 }  // namespace apm

@@ -69,7 +69,7 @@ class AgreeingKnnResult {
 
     void init() {
         heap_.clear();
-        heap_.reserve(k_);
+        heap_.reserve(std::min<size_t>(k_, 1024));
     }
     size_t size() const { return heap_.size(); }
     bool full() const { return heap_.size() == k_; }
@@ -128,10 +128,14 @@ struct PhotonMap::Impl {
     bool search(Vec3 x, Vec3 n, const EstimateSettings& s,
                 std::vector<PhotonNeighbor>& heap) const {
         heap.clear();
-        if (!tree || s.k <= 0 || !(s.max_radius > 0.0f)) return false;
-        const float radius2 = s.max_radius * s.max_radius;
-        AgreeingKnnResult result(static_cast<size_t>(s.k), radius2, photons.data(), n,
-                                 heap);
+        const bool fixed = s.fixed_radius > 0.0f;
+        const float radius = fixed ? s.fixed_radius : s.max_radius;
+        if (!tree || (s.k <= 0 && !fixed) || !(radius > 0.0f)) return false;
+        const float radius2 = radius * radius;
+        // Without a cap the heap never fills, so worstDist() stays the radius.
+        const size_t k =
+            fixed ? std::numeric_limits<size_t>::max() : static_cast<size_t>(s.k);
+        AgreeingKnnResult result(k, radius2, photons.data(), n, heap);
         const float query[3] = {x.x, x.y, x.z};
         tree->findNeighbors(result, query, nanoflann::SearchParams());
         return true;
@@ -158,12 +162,15 @@ Vec3 PhotonMap::irradiance(Vec3 x, Vec3 n, const EstimateSettings& settings) con
     thread_local std::vector<PhotonNeighbor> found;
     if (!impl_->search(x, n, settings, found) || found.empty()) return Vec3(0.0f);
 
-    const float max_r2 = settings.max_radius * settings.max_radius;
+    const bool fixed = settings.fixed_radius > 0.0f;
+    const float max_r = fixed ? settings.fixed_radius : settings.max_radius;
+    const float max_r2 = max_r * max_r;
     // r: the k-th (farthest) photon's distance when k were found, else the cap. The
     // heap's top is the farthest. Floor it so k photons at the query point itself
     // give a large finite value, not inf.
-    float r2 =
-        found.size() == static_cast<size_t>(settings.k) ? found.front().dist2 : max_r2;
+    float r2 = !fixed && found.size() == static_cast<size_t>(settings.k)
+                   ? found.front().dist2
+                   : max_r2;
     r2 = std::max(r2, 1e-12f * max_r2);
 
     const std::vector<abi::Photon>& ph = impl_->photons;
@@ -186,6 +193,32 @@ Vec3 PhotonMap::irradiance(Vec3 x, Vec3 n, const EstimateSettings& settings) con
         sum = sum + Vec3(p.x, p.y, p.z);
     }
     return sum / (APM_PI * r2);
+}
+
+float PhotonMap::mean_knn_radius(const EstimateSettings& settings, size_t samples) const {
+    if (!impl_ || impl_->photons.empty() || samples == 0) return 0.0f;
+    EstimateSettings knn = settings;
+    knn.fixed_radius = 0;
+    const std::vector<abi::Photon>& ph = impl_->photons;
+    const size_t step = std::max<size_t>(1, ph.size() / samples);
+    std::vector<PhotonNeighbor> found;
+    double sum = 0;
+    size_t count = 0;
+    for (size_t i = 0; i < ph.size(); i += step, ++count) {
+        const abi::Float3& p = ph[i].position;
+        impl_->search(Vec3(p.x, p.y, p.z), decode_oct(ph[i].normal_oct), knn, found);
+        sum += found.size() == static_cast<size_t>(knn.k) ? std::sqrt(found.front().dist2)
+                                                          : knn.max_radius;
+    }
+    return static_cast<float>(sum / static_cast<double>(count));
+}
+
+EstimateSettings PhotonMap::resolve(EstimateSettings settings) const {
+    if (settings.fixed_radius == kAutoRadius) {
+        const float r = mean_knn_radius(settings);
+        settings.fixed_radius = r > 0.0f ? r : settings.max_radius;
+    }
+    return settings;
 }
 
 size_t PhotonMap::size() const { return impl_ ? impl_->photons.size() : 0; }

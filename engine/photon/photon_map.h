@@ -17,7 +17,12 @@ struct EstimateSettings {
     float max_radius = 0.1f;
     PhotonFilter filter = PhotonFilter::Cone;
     float cone_k = 1.1f;
+    // > 0: every agreeing photon within this radius, no k cap, over its disc: the
+    // fixed-radius estimate of a progressive pass (k and max_radius then unused).
+    // kAutoRadius: the same at the map's own mean k-nearest radius (PhotonMap::resolve).
+    float fixed_radius = 0;
 };
+inline constexpr float kAutoRadius = -1.0f;
 
 // One photon an estimate uses: its index into PhotonMap::photons() and its squared
 // distance from the query point.
@@ -44,6 +49,14 @@ class PhotonMap {
     // The photons irradiance() sums at (x, n), in no particular order (tests, viewer).
     std::vector<PhotonNeighbor> gather(Vec3 x, Vec3 n,
                                        const EstimateSettings& settings) const;
+
+    // The mean distance to the k-th nearest agreeing photon (capped at max_radius), over
+    // up to `samples` stored photons taken evenly through the map: a progressive
+    // render's first radius. 0 for an empty map.
+    float mean_knn_radius(const EstimateSettings& settings, size_t samples = 4096) const;
+    // `settings` with a kAutoRadius fixed radius replaced by mean_knn_radius (the cap
+    // when the map is empty).
+    EstimateSettings resolve(EstimateSettings settings) const;
 
     size_t size() const;
     const std::vector<abi::Photon>& photons() const;

@@ -109,14 +109,15 @@ double since(Clock::time_point t) {
 
 EyePassResult run_eye_pass(EyePass& eye, const RenderPlan& plan,
                            const std::vector<abi::Material>& materials,
-                           const PhotonMap& caustic_map, const IndirectEstimate& indirect,
-                           HostPool& pool, Frame& fr,
+                           const PhotonMap& caustic_map,
+                           const EstimateSettings& caustic_estimate,
+                           const IndirectEstimate& indirect, HostPool& pool, Frame& fr,
                            const std::function<void(double, const char*)>& progress) {
     auto t = Clock::now();
     const int total = plan.width * plan.height;
     const int aa = plan.eye.aa_n;
     const int tile = std::max(256, 65536 / (aa * aa));
-    const EstimateSettings& est = plan.estimate;
+    const EstimateSettings& est = caustic_estimate;
     EyePassResult res;
     ShadingCounts& c = res.counts;
     for (auto* v :

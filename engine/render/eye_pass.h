@@ -66,8 +66,9 @@ struct EyePassResult {
 // caustic map's estimate and `indirect`'s at every shading point, into `frame`.
 EyePassResult run_eye_pass(EyePass& eye, const RenderPlan& plan,
                            const std::vector<abi::Material>& materials,
-                           const PhotonMap& caustic_map, const IndirectEstimate& indirect,
-                           HostPool& pool, Frame& frame,
+                           const PhotonMap& caustic_map,
+                           const EstimateSettings& caustic_estimate,
+                           const IndirectEstimate& indirect, HostPool& pool, Frame& frame,
                            const std::function<void(double, const char*)>& progress);
 
 }  // namespace apm

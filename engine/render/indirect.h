@@ -19,8 +19,13 @@ namespace apm {
 class IndirectEstimate {
   public:
     virtual ~IndirectEstimate() = default;
-    // Builds what the estimate needs from this pass's photons (the maps stage).
-    virtual void prepare(const PhotonTraceResult& photons) = 0;
+    // Builds what the estimate needs from this pass's photons (the maps stage), its
+    // density estimates made with `settings` (a kAutoRadius fixed radius resolved from
+    // its own photons).
+    virtual void prepare(const PhotonTraceResult& photons,
+                         const EstimateSettings& settings) = 0;
+    // The settings it estimates with, resolved (the progressive radius schedule's r_1).
+    virtual const EstimateSettings& settings() const = 0;
     // out[slot], for every valid hit slot of the tile: the indirect irradiance there
     // (W/m^2, RGB). Other slots are left unspecified.
     virtual void irradiance(const TileResult& tile, std::vector<Vec3>& out,

@@ -10,16 +10,17 @@ namespace {
 
 class PhotonMapIndirect final : public IndirectEstimate {
   public:
-    explicit PhotonMapIndirect(const EstimateSettings& settings) : settings_(settings) {}
-
     // Only photons with at least one diffuse bounce behind them: first hits are the
     // direct light, and specular-only paths are the caustic map's, both counted apart.
-    void prepare(const PhotonTraceResult& photons) override {
+    void prepare(const PhotonTraceResult& photons,
+                 const EstimateSettings& settings) override {
         std::vector<abi::Photon> indirect;
         for (const auto& p : photons.global)
             if (p.info & APM_PHOTON_DIFFUSE_BEFORE) indirect.push_back(p);
         map_ = PhotonMap(std::move(indirect));
+        settings_ = map_.resolve(settings);
     }
+    const EstimateSettings& settings() const override { return settings_; }
 
     void irradiance(const TileResult& tr, std::vector<Vec3>& out,
                     HostPool& pool) const override {
@@ -51,7 +52,7 @@ class PhotonMapIndirect final : public IndirectEstimate {
 std::unique_ptr<IndirectEstimate> make_indirect_estimate(const RenderPlan& plan) {
     switch (plan.indirect) {
         case IndirectEstimator::Direct:
-            return std::make_unique<PhotonMapIndirect>(plan.estimate);
+            return std::make_unique<PhotonMapIndirect>();
     }
     return nullptr;
 }

@@ -26,6 +26,8 @@ struct RenderResult {
     std::vector<abi::Photon> caustic_photons, global_photons;  // for the photon dump
     nlohmann::json stats;  // the stats JSON, less time_s.output
     abi::Camera camera{};  // the camera it was rendered with (the EXR's matrices)
+    // The gather radii the pass used (resolved; 0 for k-nearest estimates).
+    float caustic_radius = 0, global_radius = 0;
 };
 
 // What every integrator renders with; all of it outlives the integrator.
@@ -36,10 +38,14 @@ struct RenderContext {
     const RenderPlan& plan;
 };
 
-// One pass of a render: its index from 1 and its random seed.
+// One pass of a render: its index from 1, its random seed and, in a progressive
+// render, each photon map's fixed gather radius (kAutoRadius: the map's own mean
+// k-nearest radius; 0: the plan's k-nearest estimate). Passes are independent given
+// these, so they can run anywhere in any order (docs/METHOD.md, "Progressive passes").
 struct PassSpec {
     int index = 1;
     uint32_t seed = 1;
+    float caustic_radius = 0, global_radius = 0;
 };
 
 class Integrator {

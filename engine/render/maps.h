@@ -11,10 +11,13 @@ namespace apm {
 
 struct PhotonMaps {
     PhotonMap caustic;
+    EstimateSettings caustic_estimate;  // resolved (PhotonMap::resolve)
     std::unique_ptr<IndirectEstimate> indirect;
     double seconds = 0;
 };
 
-PhotonMaps build_maps(const RenderPlan& plan, const PhotonTraceResult& photons);
+// `caustic` and `global`: each map's density-estimate settings for this pass.
+PhotonMaps build_maps(const RenderPlan& plan, const PhotonTraceResult& photons,
+                      const EstimateSettings& caustic, const EstimateSettings& global);
 
 }  // namespace apm

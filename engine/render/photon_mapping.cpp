@@ -31,14 +31,18 @@ RenderResult PhotonMappingIntegrator::render_pass(const PassSpec& pass,
     const RenderPlan& plan = ctx_.plan;
     PhotonTraceResult photons = trace_photons(tracer_, plan, pass.seed, progress);
     if (progress) progress(-1, "kd-trees");
-    PhotonMaps maps = build_maps(plan, photons);
+    EstimateSettings caustic = plan.estimate, global = plan.estimate;
+    caustic.fixed_radius = pass.caustic_radius;
+    global.fixed_radius = pass.global_radius;
+    PhotonMaps maps = build_maps(plan, photons, caustic, global);
 
     RenderResult result;
     Frame& fr = result.frame;
     fr.resize(plan.width, plan.height);
     eye_.set_seed(pass.seed);
-    EyePassResult eye = run_eye_pass(eye_, plan, ctx_.scene.materials, maps.caustic,
-                                     *maps.indirect, pool_, fr, progress);
+    EyePassResult eye =
+        run_eye_pass(eye_, plan, ctx_.scene.materials, maps.caustic,
+                     maps.caustic_estimate, *maps.indirect, pool_, fr, progress);
 
     const long long light_oversampled = light_decision_maps(plan, eye.counts, fr);
     photon_density(ctx_.scene.camera, photons.caustic, fr.photon_density);
@@ -64,6 +68,8 @@ RenderResult PhotonMappingIntegrator::render_pass(const PassSpec& pass,
                     // Of which: the eye and direct-light kernels; the rest is gathers.
                     {"eye_kernels", eye.kernel_seconds},
                     {"gathers", eye.seconds - eye.kernel_seconds}};
+    result.caustic_radius = maps.caustic_estimate.fixed_radius;
+    result.global_radius = maps.indirect->settings().fixed_radius;
     result.caustic_photons = std::move(photons.caustic);
     result.global_photons = std::move(photons.global);
     return result;

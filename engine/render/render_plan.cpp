@@ -75,6 +75,7 @@ RenderPlan make_plan(const Scene& scene, int threads) {
 
     p.estimate = {scene.photons.k, scene.photons.max_radius, scene.photons.filter,
                   scene.photons.cone_k};
+    p.progressive = scene.progressive;
     return p;
 }
 
@@ -89,8 +90,10 @@ void to_json(nlohmann::json& j, const EstimateSettings& e) {
     j = {{"k", e.k},
          {"max_radius", e.max_radius},
          {"filter", to_string(e.filter)},
-         {"cone_k", e.cone_k}};
+         {"cone_k", e.cone_k},
+         {"fixed_radius", e.fixed_radius}};
 }
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ProgressiveSettings, passes, time, alpha, radius)
 
 nlohmann::json RenderPlan::to_json() const {
     return {{"mode", to_string(mode)},
@@ -103,7 +106,8 @@ nlohmann::json RenderPlan::to_json() const {
             {"kernel_options", kernel_options},
             {"emission", emission},
             {"eye", eye},
-            {"estimate", estimate}};
+            {"estimate", estimate},
+            {"progressive", progressive}};
 }
 
 }  // namespace apm

@@ -37,17 +37,20 @@ struct RenderPlan {
     IndirectEstimator indirect = IndirectEstimator::Direct;
     int width = 0, height = 0;
     uint32_t seed = 1;
-    int threads = 1;             // host threads for the gathers (resolved: >= 1)
-    int dual_order = 1;          // Taylor order of every prediction
-    std::string kernel_options;  // the -D knobs every kernel program is built with
-    EmissionSettings emission;   // step 1: budgets and refinement
-    EyeSettings eye;             // step 2: AA and the area light
-    EstimateSettings estimate;   // photon-map density estimates
+    int threads = 1;                  // host threads for the gathers (resolved: >= 1)
+    int dual_order = 1;               // Taylor order of every prediction
+    std::string kernel_options;       // the -D knobs every kernel program is built with
+    EmissionSettings emission;        // step 1: budgets and refinement
+    EyeSettings eye;                  // step 2: AA and the area light
+    EstimateSettings estimate;        // photon-map density estimates
+    ProgressiveSettings progressive;  // the passes (one, unless progressive)
     // One line per --set budget this plan ignores, naming the key it uses.
     std::vector<std::string> warnings;
 
     // Every field, with the scene file's names for enumerations.
     nlohmann::json to_json() const;
+    // More than one pass or a time budget: fixed-radius passes averaged (docs/METHOD.md).
+    bool is_progressive() const { return progressive.passes > 1 || progressive.time > 0; }
 };
 
 // Resolves the plan of `scene`; threads = 0 means all cores.

@@ -4,6 +4,7 @@
 
 #include "engine/cl/device_scene.h"
 #include "engine/render/compile.h"
+#include "engine/render/progressive.h"
 #include "engine/render/render_stats.h"
 
 namespace apm {
@@ -16,7 +17,7 @@ double since(Clock::time_point t) {
 }  // namespace
 
 RenderResult render(const Scene& scene, const RenderPlan& plan, ClContext& cl,
-                    const Progress& progress) {
+                    const Progress& progress, const PassCallback& on_pass) {
     auto t_total = Clock::now();
     CompiledScene cs = compile_scene(scene);
     DeviceScene dev(cl, cs.bvh.nodes, cs.prims, cs.materials, cs.lights, cs.camera);
@@ -27,7 +28,7 @@ RenderResult render(const Scene& scene, const RenderPlan& plan, ClContext& cl,
     std::unique_ptr<Integrator> integrator = make_integrator({cl, cs, dev, plan});
     const double kernel_build = since(t);
 
-    RenderResult result = integrator->render_pass({1, plan.seed}, progress);
+    RenderResult result = render_passes(*integrator, plan, progress, on_pass);
 
     result.camera = cs.camera;
     add_render_stats(result.stats, scene, cs, plan, cl.description());
@@ -38,7 +39,8 @@ RenderResult render(const Scene& scene, const RenderPlan& plan, ClContext& cl,
 }
 
 RenderResult render(const Scene& scene, ClContext& cl, const RenderOptions& options) {
-    return render(scene, make_plan(scene, options.threads), cl, options.progress);
+    return render(scene, make_plan(scene, options.threads), cl, options.progress,
+                  options.on_pass);
 }
 
 }  // namespace apm

@@ -131,6 +131,17 @@ struct AdaptiveSettings {
     float highlight_threshold = 0.1f;  // Phong lobe value, relative to its peak
 };
 
+// Progressive rendering (docs/METHOD.md, "Progressive passes"): probabilistic
+// progressive photon mapping (Knaus & Zwicker 2011). A render is progressive when it
+// has more than one pass or a time budget; every pass then estimates with a fixed,
+// shrinking radius and no k-nearest cap.
+struct ProgressiveSettings {
+    int passes = 1;  // at most this many passes (with time > 0: unbounded when 1)
+    float time = 0;  // seconds: stop after the pass that crosses it; 0 = no budget
+    float alpha = 2.0f / 3.0f;  // r_i^2 = r_{i-1}^2 (i - 1 + alpha) / i
+    float radius = 0;  // r_1 of both maps; 0 = each map's mean k-nearest radius, pass 1
+};
+
 struct OutputSettings {
     float exposure = 0;  // PNG preview: multiply by 2^exposure before tone mapping
 };
@@ -149,6 +160,7 @@ struct Scene {
     PhotonSettings photons;
     SamplingSettings sampling;
     AdaptiveSettings adaptive;
+    ProgressiveSettings progressive;
     OutputSettings output;
     Mode mode = Mode::Adaptive;
     IndirectEstimator indirect = IndirectEstimator::Direct;

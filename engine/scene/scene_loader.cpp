@@ -130,6 +130,12 @@ constexpr Rule kCoordinate{[](double v) { return std::fabs(v) <= kMaxCoordinate;
                            "within the scene extent, |x| <= 1e7"};
 constexpr Rule kLength{[](double v) { return v > 0 && v <= kMaxCoordinate; },
                        "in (0, 1e7] (the scene extent)"};
+constexpr Rule kOpenUnit{[](double v) { return v > 0 && v < 1; }, "in (0, 1)"};
+constexpr Rule kPasses{[](double v) { return v >= 1 && v <= 1e6; }, "in [1, 1000000]"};
+constexpr Rule kSeconds{[](double v) { return v >= 0 && v <= 1e7; },
+                        "in [0, 1e7] seconds"};
+constexpr Rule kLengthOrZero{[](double v) { return v >= 0 && v <= kMaxCoordinate; },
+                             "in [0, 1e7] (the scene extent; 0 = automatic)"};
 constexpr Rule kFov{[](double v) { return v > 0 && v < 180; }, "in (0, 180) degrees"};
 // Image sides: an upper bound keeps a typo (an extra 0) from becoming a huge allocation.
 constexpr Rule kImageSide{[](double v) { return v >= 1 && v <= 16384; }, "in [1, 16384]"};
@@ -214,6 +220,13 @@ const Fields<AdaptiveSettings> kAdaptiveFields = {
     {.key = "highlight_threshold",
      .member = &AdaptiveSettings::highlight_threshold,
      .rule = kUnit},
+};
+const Fields<ProgressiveSettings> kProgressiveFields = {
+    {.key = "passes", .member = &ProgressiveSettings::passes, .rule = kPasses},
+    {.key = "time", .member = &ProgressiveSettings::time, .rule = kSeconds},
+    {.key = "alpha", .member = &ProgressiveSettings::alpha, .rule = kOpenUnit},
+    // 0: each map's mean k-nearest radius in pass 1.
+    {.key = "radius", .member = &ProgressiveSettings::radius, .rule = kLengthOrZero},
 };
 const Fields<OutputSettings> kOutputFields = {
     {.key = "exposure", .member = &OutputSettings::exposure},
@@ -731,6 +744,7 @@ const std::vector<Loader::Section>& Loader::sections() {
         struct_section("photons", kPhotonFields, &member<&Scene::photons>),
         struct_section("sampling", kSamplingFields, &member<&Scene::sampling>),
         struct_section("adaptive", kAdaptiveFields, &member<&Scene::adaptive>),
+        struct_section("progressive", kProgressiveFields, &member<&Scene::progressive>),
         struct_section("output", kOutputFields, &member<&Scene::output>),
         value_section(kRootFields[0]),
         value_section(kRootFields[1]),

@@ -1,0 +1,142 @@
+#include "engine/render/progressive.h"
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cmath>
+#include <string>
+
+#include "engine/photon/photon_map.h"
+
+namespace apm {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+// The most passes of a time-budgeted render: its budget stops it long before.
+constexpr int kUnboundedPasses = 1000000;
+
+// Adds every number of `add` into `sum` (same shape), recursively; `max_keys` take the
+// larger value instead (sizes held at once, not totals).
+void add_numbers(nlohmann::json& sum, const nlohmann::json& add) {
+    for (auto it = add.begin(); it != add.end(); ++it) {
+        nlohmann::json& s = sum[it.key()];
+        if (s.is_null() && !it->is_object())
+            s = *it;
+        else if (it->is_object())
+            add_numbers(s, *it);
+        else if (it.key() == "map_bytes")
+            s = std::max(s.get<double>(), it->get<double>());
+        else if (it->is_number_integer())
+            s = s.get<long long>() + it->get<long long>();
+        else if (it->is_number())
+            s = s.get<double>() + it->get<double>();
+    }
+}
+
+long long stored_photons(const nlohmann::json& st) {
+    return st["photons"]["caustic"]["stored"].get<long long>() +
+           st["photons"]["global"]["stored"].get<long long>();
+}
+
+}  // namespace
+
+uint32_t pass_seed(uint32_t seed, int index) {
+    if (index <= 1) return seed;
+    // SplitMix64 (Steele, Lea and Flood 2014) of the seed and the pass index.
+    uint64_t z = (uint64_t(seed) << 32 | uint32_t(index)) + 0x9E3779B97F4A7C15ull;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return static_cast<uint32_t>((z ^ (z >> 31)) >> 32);
+}
+
+float pass_radius(float r1, int index, float alpha) {
+    double r2 = double(r1) * r1;
+    for (int i = 2; i <= index; ++i) r2 *= (i - 1 + double(alpha)) / i;
+    return static_cast<float>(std::sqrt(r2));
+}
+
+RenderResult render_passes(Integrator& integrator, const RenderPlan& plan,
+                           const Progress& progress, const PassCallback& on_pass) {
+    if (!plan.is_progressive()) return integrator.render_pass({1, plan.seed}, progress);
+
+    const ProgressiveSettings& pg = plan.progressive;
+    const int max_passes = pg.time > 0 && pg.passes == 1 ? kUnboundedPasses : pg.passes;
+    const auto start = Clock::now();
+    RenderResult mean;
+    nlohmann::json radii_c = nlohmann::json::array(), radii_g = nlohmann::json::array();
+    nlohmann::json pass_s = nlohmann::json::array(),
+                   pass_photons = nlohmann::json::array();
+    nlohmann::json pixel_sums;
+    float r1_caustic = pg.radius > 0 ? pg.radius : kAutoRadius;
+    float r1_global = r1_caustic;
+    std::string stopped_by = "passes";
+    int done = 0;
+    for (int i = 1; i <= max_passes; ++i) {
+        PassSpec pass{i, pass_seed(plan.seed, i)};
+        pass.caustic_radius = i == 1 ? r1_caustic : pass_radius(r1_caustic, i, pg.alpha);
+        pass.global_radius = i == 1 ? r1_global : pass_radius(r1_global, i, pg.alpha);
+        std::string stage;
+        Progress pass_progress;
+        if (progress)
+            pass_progress = [&](double f, const char* what) {
+                stage = max_passes == kUnboundedPasses
+                            ? fmt::format("pass {} {}", i, what)
+                            : fmt::format("pass {}/{} {}", i, max_passes, what);
+                const double total = max_passes == kUnboundedPasses || f < 0
+                                         ? -1
+                                         : (i - 1 + f) / max_passes;
+                progress(total, stage.c_str());
+            };
+        const auto t_pass = Clock::now();
+        RenderResult r = integrator.render_pass(pass, pass_progress);
+        if (i == 1) {  // the radii every later pass shrinks from
+            r1_caustic = r.caustic_radius;
+            r1_global = r.global_radius;
+        }
+        done = i;
+        pass_s.push_back(since(t_pass));
+        pass_photons.push_back(stored_photons(r.stats));
+        radii_c.push_back(r.caustic_radius);
+        radii_g.push_back(r.global_radius);
+        add_numbers(pixel_sums, r.stats["pixels"]);
+        if (i == 1) {
+            mean = std::move(r);
+        } else {
+            mean.frame.accumulate_mean(r.frame, i);
+            for (const char* key : {"photons", "rays", "time_s"})
+                add_numbers(mean.stats[key], r.stats[key]);
+            // The photon dump holds the last pass's photons.
+            mean.caustic_photons = std::move(r.caustic_photons);
+            mean.global_photons = std::move(r.global_photons);
+        }
+        // Pixel counts, like the refine.* layers, are the per-pass mean.
+        for (auto it = pixel_sums.begin(); it != pixel_sums.end(); ++it)
+            mean.stats["pixels"][it.key()] =
+                it.key() == "total" ? mean.stats["pixels"]["total"].get<long long>()
+                                    : std::llround(it->get<double>() / i);
+        mean.stats["progressive"] = {
+            {"passes", done},
+            {"alpha", pg.alpha},
+            {"radius", {{"caustic", radii_c}, {"global", radii_g}}},
+            {"pass_seconds", pass_s},
+            {"pass_photons_stored", pass_photons},
+            {"stopped_by", stopped_by}};
+        if (on_pass && on_pass(mean, done)) {
+            stopped_by = "callback";
+            break;
+        }
+        if (pg.time > 0 && since(start) >= pg.time) {
+            stopped_by = "time";
+            break;
+        }
+    }
+    mean.stats["progressive"]["stopped_by"] = stopped_by;
+    return mean;
+}
+
+}  // namespace apm
