@@ -95,6 +95,7 @@ RenderPlan make_plan(const Scene& scene, int threads) {
 
     p.estimate = {scene.photons.k, scene.photons.max_radius, scene.photons.filter,
                   scene.photons.cone_k};
+    p.progressive = scene.progressive;
     return p;
 }
 
@@ -110,8 +111,10 @@ void to_json(nlohmann::json& j, const EstimateSettings& e) {
     j = {{"k", e.k},
          {"max_radius", e.max_radius},
          {"filter", to_string(e.filter)},
-         {"cone_k", e.cone_k}};
+         {"cone_k", e.cone_k},
+         {"fixed_radius", e.fixed_radius}};
 }
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ProgressiveSettings, passes, time, alpha, radius)
 
 nlohmann::json RenderPlan::to_json() const {
     return {{"mode", to_string(mode)},
@@ -125,7 +128,8 @@ nlohmann::json RenderPlan::to_json() const {
             {"emission", emission},
             {"eye", eye},
             {"estimate", estimate},
-            {"path", path}};
+            {"path", path},
+            {"progressive", progressive}};
 }
 
 }  // namespace apm
