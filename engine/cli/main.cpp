@@ -18,6 +18,7 @@
 #include "engine/cli/signals.h"
 #include "engine/cli/version.h"
 #include "engine/log/logging.h"
+#include "engine/output/metrics.h"
 #include "engine/output/output_set.h"
 #include "engine/output/writers.h"
 #include "engine/render/cancel.h"
@@ -38,8 +39,7 @@ struct CommonArgs {
     std::string device;       // --device: empty = APM_DEVICE, else the first CPU device
 };
 
-apm::Scene load(const CommonArgs& a) {
-    std::vector<apm::Override> overrides;
+apm::Scene load(const CommonArgs& a, std::vector<apm::Override> overrides = {}) {
     for (const auto& s : a.sets) overrides.push_back(apm::parse_override(s));
     if (!a.mode.empty()) overrides.push_back({"mode", a.mode});
     if (a.seed >= 0) overrides.push_back({"seed", std::to_string(a.seed)});
@@ -78,7 +78,83 @@ void prepare_folder(const std::string& path) {
     apm::check_writable(path);
 }
 
-int cmd_render(const CommonArgs& a, const OutputArgs& o, bool quiet, int threads) {
+// Progressive rendering on the command line (docs/OUTPUTS.md, "Progressive renders").
+struct ProgressiveArgs {
+    int passes = 0;    // --passes: overrides progressive.passes
+    double time = -1;  // --time: overrides progressive.time
+    int checkpoint_every = 0;
+    double target_relmse = 0;
+    std::string reference;  // --reference R.exr for --target-relmse
+};
+
+// Writes whole output sets of a render: every file to its temporary, the stats naming
+// the others' SHA-256 (a mixed set shows), then all renamed together.
+struct OutputWriter {
+    const OutputArgs& o;
+    const std::vector<apm::ImageFormat>& formats;
+    const apm::OutputPaths& side;
+    apm::ExrContents& exr;
+    const apm::Scene& scene;
+
+    struct Set {
+        apm::OutputSet files;  // in the order of its renames, the stats last
+        std::vector<const apm::AtomicFile*> images;
+        const apm::AtomicFile* photons = nullptr;
+        const apm::AtomicFile* stats = nullptr;
+    };
+    // Throws OutputError when a name is given twice.
+    std::unique_ptr<Set> make_set() const {
+        auto set = std::make_unique<Set>();
+        for (const std::string& image : o.images)
+            set->images.push_back(&set->files.add(image));
+        if (o.dump_photons) set->photons = &set->files.add(side.photons);
+        if (o.stats) set->stats = &set->files.add(side.stats);
+        return set;
+    }
+
+    // `interruptible`: a signal before the renames abandons the set (the previous one
+    // stays); false once the render has already stopped for one.
+    void write(const apm::RenderResult& r, bool interruptible) const {
+        auto check = [&] {
+            if (interruptible) apm::cli::throw_if_interrupted();
+        };
+        auto t = std::chrono::steady_clock::now();
+        std::unique_ptr<Set> set = make_set();
+        exr.strings = {{"apm:version", APM_VERSION},
+                       {"apm:settings", r.stats["settings"].dump()},
+                       {"apm:plan", r.stats["plan"].dump()}};
+        exr.camera = r.camera;
+        for (size_t i = 0; i < set->images.size(); ++i) {
+            check();
+            if (formats[i] == apm::ImageFormat::exr)
+                apm::write_exr(*set->images[i], r.frame, exr);
+            else
+                apm::write_preview(*set->images[i], formats[i], r.frame,
+                                   scene.output.exposure);
+        }
+        check();
+        if (set->photons)
+            apm::write_photon_dump(*set->photons, r.caustic_photons, r.global_photons);
+        if (set->stats) {
+            nlohmann::json stats = r.stats;
+            stats["outputs"] = set->files.manifest(
+                std::filesystem::path(side.stats).parent_path().string());
+            double output_s =
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - t)
+                    .count();
+            stats["time_s"]["output"] = output_s;
+            // A checkpoint's stats have no total yet: the time of its passes so far.
+            stats["time_s"]["total"] = stats["time_s"].value("total", 0.0) + output_s;
+            apm::write_json(*set->stats, stats);
+        }
+        check();
+        set->files
+            .commit();  // from here on a signal changes nothing: the new set is whole
+    }
+};
+
+int cmd_render(const CommonArgs& a, const OutputArgs& o, const ProgressiveArgs& p,
+               bool quiet, int threads) {
     // Every output name is checked before the scene is even read.
     std::vector<apm::ImageFormat> formats;
     for (const std::string& image : o.images) {
@@ -92,7 +168,23 @@ int cmd_render(const CommonArgs& a, const OutputArgs& o, bool quiet, int threads
     for (const std::string& f : files) apm::check_destination(f);
     apm::ExrContents exr;
     exr.layers = apm::select_layers(o.layers);  // validated by the option's check
-    apm::Scene scene = load(a);
+    std::vector<apm::Override> progressive;
+    // A target error alone runs passes until it is reached.
+    const int passes = p.passes > 0                        ? p.passes
+                       : p.target_relmse > 0 && p.time < 0 ? 1000000
+                                                           : 0;
+    if (passes > 0) progressive.push_back({"progressive.passes", std::to_string(passes)});
+    if (p.time >= 0)
+        progressive.push_back({"progressive.time", fmt::format("{}", p.time)});
+    apm::Scene scene = load(a, progressive);
+    std::optional<apm::RgbImage> target;  // --target-relmse's reference
+    if (!p.reference.empty()) {
+        target = apm::read_rgb(p.reference);
+        if (target->width != scene.width || target->height != scene.height)
+            throw apm::OutputError(
+                fmt::format("--reference {} is {} x {}, the render {} x {}", p.reference,
+                            target->width, target->height, scene.width, scene.height));
+    }
     const apm::ResourceEstimate need = check_resources(scene, a.max_memory);
     int stale = 0;
     for (const std::string& f : files) {
@@ -102,13 +194,8 @@ int cmd_render(const CommonArgs& a, const OutputArgs& o, bool quiet, int threads
     if (stale > 0)
         spdlog::info("removed {} temporaries of an earlier render that was killed",
                      stale);
-    // The set in the order of its renames, the stats last; a name given twice fails
-    // here, before the render.
-    apm::OutputSet set;
-    std::vector<const apm::AtomicFile*> images;
-    for (const std::string& image : o.images) images.push_back(&set.add(image));
-    const apm::AtomicFile* photons = o.dump_photons ? &set.add(side.photons) : nullptr;
-    const apm::AtomicFile* stats = o.stats ? &set.add(side.stats) : nullptr;
+    // A name given twice fails here, before the render.
+    { OutputWriter{o, formats, side, exr, scene}.make_set(); }
 
     const apm::RenderPlan plan = apm::make_plan(scene, threads);
     for (const auto& w : plan.warnings) spdlog::warn("{}", w);
@@ -117,42 +204,33 @@ int cmd_render(const CommonArgs& a, const OutputArgs& o, bool quiet, int threads
     bar.update(-1, "device");
     apm::ClContext cl(a.device);
     apm::cli::throw_if_interrupted();
-    apm::RenderResult r = apm::render(scene, plan, cl, [&](double f, const char* stage) {
-        apm::cli::throw_if_interrupted();
-        bar.update(f, stage);
-    });
+    OutputWriter writer{o, formats, side, exr, scene};
+    apm::PassCallback on_pass = [&](const apm::RenderResult& mean, int passes) {
+        if (p.checkpoint_every > 0 && passes % p.checkpoint_every == 0) {
+            bar.update(-1, "checkpoint");
+            writer.write(mean, true);
+        }
+        return target &&
+               apm::relative_mse(mean.frame.beauty, target->rgb) < p.target_relmse;
+    };
+    apm::RenderResult r = apm::render(
+        scene, plan, cl,
+        [&](double f, const char* stage) {
+            apm::cli::throw_if_interrupted();
+            bar.update(f, stage);
+        },
+        on_pass);
     bar.update(-1, "output");
     for (const auto& w : apm::cap_warnings(r.stats)) spdlog::warn("{}", w);
-
-    // Every file goes to its temporary first; the stats name the others' SHA-256 (a
-    // mixed set shows).
-    auto t = std::chrono::steady_clock::now();
-    exr.strings = {{"apm:version", APM_VERSION},
-                   {"apm:settings", r.stats["settings"].dump()},
-                   {"apm:plan", r.stats["plan"].dump()}};
-    exr.camera = r.camera;
-    for (size_t i = 0; i < images.size(); ++i) {
-        apm::cli::throw_if_interrupted();
-        if (formats[i] == apm::ImageFormat::exr)
-            apm::write_exr(*images[i], r.frame, exr);
-        else
-            apm::write_preview(*images[i], formats[i], r.frame, scene.output.exposure);
-    }
-    apm::cli::throw_if_interrupted();
-    if (photons) apm::write_photon_dump(*photons, r.caustic_photons, r.global_photons);
-    if (stats) {
-        r.stats["outputs"] =
-            set.manifest(std::filesystem::path(side.stats).parent_path().string());
-        double output_s =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-        r.stats["time_s"]["output"] = output_s;
-        r.stats["time_s"]["total"] = r.stats["time_s"]["total"].get<double>() + output_s;
-        apm::write_json(*stats, r.stats);
-    }
-    apm::cli::throw_if_interrupted();
-    set.commit();  // from here on a signal changes nothing: the new set is whole
+    // An interrupted progressive render still writes the mean of its complete passes.
+    writer.write(r, !r.interrupted);
     bar.clear();
     const auto& s = r.stats;
+    if (r.interrupted) {
+        spdlog::warn("interrupted: wrote the mean of the {} complete passes",
+                     s["progressive"]["passes"].get<int>());
+        return apm::cli::interrupted_exit_code();
+    }
     for (const auto& [stage, seconds] : s["time_s"].items())
         spdlog::debug("time {:<12} {:.3f} s", stage, seconds.get<double>());
     spdlog::info(
@@ -338,6 +416,31 @@ int main(int argc, char** argv) {
             "LIST"));
     render->add_flag("--stats,!--no-stats", outputs.stats,
                      "Write OUT.stats.json beside the first image (default on)");
+    ProgressiveArgs progressive;
+    auto* passes = render->add_option(
+        "--passes", progressive.passes,
+        "Progressive: average N passes with shrinking radii (progressive.passes)");
+    passes->check(CLI::Range(1, 1000000));
+    render
+        ->add_option("--time", progressive.time,
+                     "Progressive: stop after the pass that crosses SECONDS "
+                     "(progressive.time)")
+        ->check(CLI::Range(0.0, 1e7))
+        ->excludes(passes);
+    render
+        ->add_option(
+            "--checkpoint-every", progressive.checkpoint_every,
+            "Progressive: rewrite the outputs with the running mean every K passes")
+        ->check(CLI::Range(1, 1000000));
+    auto* reference = render->add_option(
+        "--reference", progressive.reference,
+        "Progressive: the reference image of --target-relmse (EXR, same size)");
+    render
+        ->add_option("--target-relmse", progressive.target_relmse,
+                     "Progressive: stop once relMSE against --reference is below E")
+        ->check(CLI::PositiveNumber)
+        ->needs(reference);
+    reference->needs("--target-relmse");
     render->add_flag("--dump-photons", outputs.dump_photons,
                      "Also write the stored photons to OUT.photons.ply (for the viewer's "
                      "edge-photon overlay)");
@@ -383,7 +486,7 @@ int main(int argc, char** argv) {
     try {
         if (render->parsed()) {
             apm::cli::install_signal_handlers();
-            return cmd_render(args, outputs, quiet, threads);
+            return cmd_render(args, outputs, progressive, quiet, threads);
         }
         return cmd_info(args, list_devices);
     } catch (const apm::Interrupted& e) {

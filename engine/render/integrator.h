@@ -28,6 +28,9 @@ struct RenderResult {
     abi::Camera camera{};  // the camera it was rendered with (the EXR's matrices)
     // The gather radii the pass used (resolved; 0 for k-nearest estimates).
     float caustic_radius = 0, global_radius = 0;
+    // A progressive render stopped by apm::Interrupted after at least one pass: this is
+    // the mean of the complete passes.
+    bool interrupted = false;
 };
 
 // What every integrator renders with; all of it outlives the integrator.

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "engine/photon/photon_map.h"
+#include "engine/render/cancel.h"
 
 namespace apm {
 
@@ -93,7 +94,15 @@ RenderResult render_passes(Integrator& integrator, const RenderPlan& plan,
                 progress(total, stage.c_str());
             };
         const auto t_pass = Clock::now();
-        RenderResult r = integrator.render_pass(pass, pass_progress);
+        RenderResult r;
+        try {
+            r = integrator.render_pass(pass, pass_progress);
+        } catch (const Interrupted&) {
+            if (done == 0) throw;  // nothing to show: no output at all
+            mean.interrupted = true;
+            stopped_by = "interrupted";
+            break;  // the pass in flight is dropped
+        }
         if (i == 1) {  // the radii every later pass shrinks from
             r1_caustic = r.caustic_radius;
             r1_global = r.global_radius;
