@@ -146,6 +146,7 @@ __kernel void Probe_Intersect(__global const Prim* prims, __global const float* 
                                    d0));
     ray.tmin = 1e-4f;
     ray.tmax = INFINITY;
+    DRay_FromNowhere(&ray);
     int pi = (int)q[27];
     __global const Prim* p = prims + pi;
     Dual q0, q1, q2;

@@ -14,7 +14,20 @@
 typedef struct DRay {
     DVec3 o, d;  // d is unit, so its derivatives keep d.d = 1 to the order carried
     float tmin, tmax;
+    // The primitive the ray leaves (-1: none) and whether it leaves into a sphere's
+    // inside. Only the centre's origin is offset off that surface: a neighbour's
+    // predicted origin lies on its tangent plane, and from tmin = 0 would hit it again
+    // at t ~ 0 (the near root when entering a sphere). So the footprint traversal
+    // (footprint.h) takes no hit on it but a sphere's far root when leaving inward.
+    int from_prim;
+    bool from_inside;
 } DRay;
+
+// A ray that leaves no primitive.
+APM_INLINE void DRay_FromNowhere(DRay* r) {
+    r->from_prim = -1;
+    r->from_inside = false;
+}
 
 // A centre hit with derivatives.
 typedef struct DHit {
@@ -36,6 +49,7 @@ APM_INLINE DRay DRay_Photon(float3 origin, float3 seed_point) {
     r.d = DVec3_Normalize(DVec3_AddF(DVec3_Seed(seed_point), -origin));
     r.tmin = 0.0f;
     r.tmax = INFINITY;
+    DRay_FromNowhere(&r);  // the light is not in the BVH
     return r;
 }
 
@@ -51,6 +65,7 @@ APM_INLINE DRay DRay_Camera(__global const Camera* c, float x, float y) {
     r.d = DVec3_Normalize(DVec3_AddF(d, F3(c->forward)));
     r.tmin = 0.0f;
     r.tmax = INFINITY;
+    DRay_FromNowhere(&r);
     return r;
 }
 
@@ -219,6 +234,8 @@ APM_INLINE DRay DRay_Reflect(const DRay* in, const DHit* h) {
     r.o = DHit_SpawnOrigin(h, n, r.d);
     r.tmin = 0.0f;
     r.tmax = INFINITY;
+    r.from_prim = h->prim;
+    r.from_inside = !front;  // reflected inside a sphere (or behind a plane: no matter)
     return r;
 }
 
@@ -235,6 +252,8 @@ APM_INLINE DRay DRay_Refract(const DRay* in, const DHit* h, float ior, DRefract*
     r.o = DHit_SpawnOrigin(h, n, DVec3_Neg(n));
     r.tmin = 0.0f;
     r.tmax = INFINITY;
+    r.from_prim = h->prim;
+    r.from_inside = front;
     return r;
 }
 

@@ -103,14 +103,18 @@ APM_INLINE bool Box_HitBeam(__global const BvhNode* node, const Beam* b, float t
 // One primitive: returns the centre's distance (INFINITY: no hit beyond tmin) and writes
 // in *t8 the predicted distance at each offset (INFINITY: predicted miss). The terms of
 // dual_geometry.h are predicted per offset and the decision is evaluated exactly from
-// them; dlen is Beam.dlen. Only when the centre's distance is below `best` are its t, u,
-// v with derivatives written to *hit (so the any-hit test, best = -INFINITY, computes
-// none).
+// them; dlen is Beam.dlen. far_root: a sphere the ray leaves inward (DRay.from_inside),
+// whose near root is the point left. Only when the centre's distance is below `best`
+// are its t, u, v with derivatives written to *hit (so the any-hit test, best =
+// -INFINITY, computes none).
 APM_INLINE float Footprint_Prim(__global const Prim* p, const DRay* ray, const Offsets* o,
-                                float8 dlen, float best, float8* t8, DHit* hit) {
+                                float8 dlen, float best, bool far_root, float8* t8,
+                                DHit* hit) {
     float tmin = ray->tmin;
     float tc;
     if (p->type == APM_PRIM_SPHERE) {
+        // The root rule takes the near root only beyond near_min.
+        float near_min = far_root ? INFINITY : tmin;
         Dual b, c;
         DSphere_Terms(p, ray, &b, &c);
         float8 b8 = Dual_PredictAt(b, o);
@@ -118,14 +122,14 @@ APM_INLINE float Footprint_Prim(__global const Prim* p, const DRay* ray, const O
         int8 real = d8 >= 0.0f;
         *t8 = (float8)(INFINITY);
         if (any(real)) {  // a sphere whose box the beam meets often misses all of it
-            float8 r8 = Sphere_Root8(b8, d8, tmin);
+            float8 r8 = Sphere_Root8(b8, d8, near_min);
             *t8 = select(*t8, r8, real & (r8 > tmin));
         }
         float disc = b.s0 * b.s0 - c.s0;
-        tc = disc >= 0.0f ? Sphere_Root(b.s0, disc, tmin) : -1.0f;
+        tc = disc >= 0.0f ? Sphere_Root(b.s0, disc, near_min) : -1.0f;
         tc = tc > tmin ? tc : INFINITY;
         if (tc < best) {
-            hit->t = DSphere_T(b, Dual_Sqr(b) - c, tmin);
+            hit->t = DSphere_T(b, Dual_Sqr(b) - c, near_min);
             hit->u = hit->v = Dual_Const(0.0f);
         }
         return tc;
@@ -183,8 +187,12 @@ APM_INLINE bool FootprintWalk_Leaf(SceneRef s, __global const BvhNode* n,
     for (int i = 0; i < n->count; ++i) {
         int pi = n->offset + i;
         __global const Prim* p = s.prims + pi;
+        // The primitive left: a plane or a sphere left outward is not met again.
+        bool from = pi == ray->from_prim;
+        if (from && !(ray->from_inside && p->type == APM_PRIM_SPHERE)) continue;
         float8 t8;
-        float tc = Footprint_Prim(p, ray, w->o, w->beam.dlen, w->best, &t8, &w->f.hit);
+        float tc =
+            Footprint_Prim(p, ray, w->o, w->beam.dlen, w->best, from, &t8, &w->f.hit);
         if (tc < w->best) {
             w->best = tc;
             w->f.hit.prim = pi;
@@ -256,7 +264,7 @@ APM_INLINE bool ShadowWalk_Leaf(SceneRef s, __global const BvhNode* n, ShadowWal
     for (int i = 0; i < n->count; ++i) {
         float8 t8;
         float tc = Footprint_Prim(s.prims + n->offset + i, &w->ray, w->o, w->beam.dlen,
-                                  -INFINITY, &t8, &unused);
+                                  -INFINITY, false, &t8, &unused);
         w->r.occluded |= tc < w->ray.tmax;
         w->blocked |= t8 < w->tmax8;
     }
@@ -284,6 +292,7 @@ APM_INLINE ShadowFootprint Footprint_Occluded(SceneRef s, DVec3 from, DVec3 to,
     w.ray.d = DVec3_MulD(dv, inv_len);
     w.ray.tmin = tmin;
     w.ray.tmax = len.s0 * (1.0f - APM_SHADOW_EPSILON);
+    DRay_FromNowhere(&w.ray);  // as shade.cl's shadow rays: an offset origin only
     w.o = o;
     int8 used = (int8)(0, 1, 2, 3, 4, 5, 6, 7) < (int8)(o->count);
     w.tmax8 = select((float8)(0.0f), Dual_PredictAt(len, o) * (1.0f - APM_SHADOW_EPSILON),
