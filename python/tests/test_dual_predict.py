@@ -626,3 +626,73 @@ def test_area_light_predictions_against_traced_light_points(ctx, queue, order):
         # looser bounds (measured at first order: 0.026 missed, 0.017 false alarms).
         metrics(f"light {name}", order, predicted, edge, clear_edge, clear_same,
                 0.05 if name == "shadow" else MAX_MISS, 0.03 if name == "shadow" else MAX_FALSE)
+
+
+
+# ---- Continuations leave their primitive ----
+def cornell_spheres() -> Scene:
+    """scenes/cornell.yaml's room and spheres (diffuse, mirror, glass; objects 6, 7, 8)."""
+    s = Scene()
+    for corner, e1, e2 in [((-1, 0, -1.5), (0, 0, 3), (2, 0, 0)),
+                           ((-1, 3, -1.5), (2, 0, 0), (0, 0, 3)),
+                           ((-1, 0, -1.5), (2, 0, 0), (0, 3, 0)),
+                           ((-1, 0, 1.5), (0, 3, 0), (2, 0, 0)),
+                           ((-1, 0, -1.5), (0, 3, 0), (0, 0, 3)),
+                           ((1, 0, -1.5), (0, 0, 3), (0, 3, 0))]:
+        s.quad(corner, e1, e2, len(s.prims), MAT_DIFFUSE)
+    s.sphere((-0.5, 0.38, -0.95), 0.38, 6, MAT_DIFFUSE)
+    s.sphere((0.45, 0.38, -1.0), 0.38, 7, MAT_MIRROR)
+    s.sphere((0.2, 0.38, -0.45), 0.38, 8, MAT_GLASS)
+    return s.finish()
+
+
+def run_continuation(ctx, queue, order, scene, cam, px, py, hops, refract_bits):
+    n = len(px)
+    inp = np.stack([px, py], 1).astype(np.float32)
+    out_i, buf_i = empty(ctx, (n, 10), np.int32)
+    out_t, buf_t = empty(ctx, (n, 9), np.float32)
+    launch(probe(ctx, order).Probe_Continuation, queue, n, to_device(ctx, scene.nodes),
+        to_device(ctx, scene.leaf_prims), to_device(ctx, cam), to_device(ctx, inp),
+        np.int32(hops), np.uint32(refract_bits), np.float32(IOR), buf_i, buf_t,
+        np.int32(n))
+    return read(queue, out_i, buf_i), read(queue, out_t, buf_t)
+
+
+@pytest.mark.parametrize("order", ORDERS)
+def test_continuation_lanes_do_not_hit_the_primitive_they_leave(ctx, queue, order):
+    """Only the centre of a continuation starts offset off the surface it leaves; its
+    neighbour lanes start from the surface's Taylor expansion at tmin = 0, and where the
+    neighbour rays spread wide (the mirror sphere seen through the glass one) they
+    re-hit it at t ~ 0: a false disagreement that supersampled ~1,200 of Cornell's
+    pixels for nothing. A convex sphere left outwards (reflected off the mirror or the
+    glass, refracted out of the glass) is never met again; entering the glass, only its
+    far side is (which guards against skipping it too: the near root is not met there)."""
+    scene = cornell_spheres()
+    w, hgt = 300, 450
+    cam = make_camera(w, hgt, np.array([0.0, 1.5, 1.45]), (0.0, 1.2, -1.5), 70)
+    ys, xs = np.mgrid[0:hgt, 0:w]
+    px, py = xs.ravel() + 0.5, ys.ravel() + 0.5
+    mirror, glass = (int(np.flatnonzero(scene.leaf_prims["object"] == o)[0]) for o in (7, 8))
+    self_hits = {}
+    for left, hops, bits, what in [(mirror, 1, 0, "mirror, reflected"),
+                                   (glass, 1, 0, "glass, reflected"),
+                                   (glass, 2, 0b11, "glass, refracted out"),
+                                   (mirror, 3, 0b011, "glass, glass, mirror")]:
+        oi, _ = run_continuation(ctx, queue, order, scene, cam, px, py, hops, bits)
+        sel = oi[:, 0] == left
+        assert sel.sum() > 100, what
+        assert np.all(oi[sel, 1] != left), what  # the centre's robust origin
+        self_hits[what] = int(np.any(oi[sel, 2:10] == left, axis=1).sum())
+        print(f"\n  {what:<22} order {order}: {sel.sum():6d} pixels, {self_hits[what]} with "
+              f"a lane on the sphere left")
+    # Entering the glass sphere: every lane meets it again on its far side.
+    oi, ot = run_continuation(ctx, queue, order, scene, cam, px, py, 1, 1)
+    sel = (oi[:, 0] == glass) & np.all(oi[:, 1:10] == glass, axis=1)
+    assert sel.sum() > 1000
+    chord = ot[sel, :1]
+    assert np.all(chord > 0.05)
+    near = np.any(ot[sel, 1:] < 0.5 * chord, axis=1).sum()
+    print(f"  glass, refracted in    order {order}: {sel.sum():6d} pixels, {near} with a "
+          f"lane short of the far side")
+    assert not any(self_hits.values()), self_hits
+    assert near == 0

@@ -271,3 +271,35 @@ __kernel void Probe_Light(__global const BvhNode* nodes, __global const Prim* pr
     w[4] = (int)r.shadow_diff;
     w[5] = (int)r.highlight_diff;
 }
+
+// A camera ray's specular continuations: `hops` continuations off the centre's hits,
+// whatever their material (refracted at hop k where bit k of refract_bits is set, else
+// reflected), then the
+// footprint of the last. out_i per item: the primitive that last ray leaves, its
+// centre's hit primitive, then the 8 predicted primitives; out_t: the centre's
+// distance, then the 8 predicted distances. Offsets_Pixel with midpoints.
+__kernel void Probe_Continuation(__global const BvhNode* nodes,
+                                 __global const Prim* prims,
+                                 __global const Camera* camera, __global const float* in,
+                                 int hops, uint refract_bits, float ior,
+                                 __global int* out_i, __global float* out_t, int n) {
+    int i = get_global_id(0);
+    if (i >= n) return;
+    Offsets o = Offsets_Pixel(true);
+    SceneRef s = {nodes, prims};
+    DRay ray = DRay_Camera(camera, in[2 * i], in[2 * i + 1]);
+    Footprint f = Footprint_Closest(s, &ray, &o);
+    for (int k = 0; k < hops && f.hit.prim >= 0; ++k) {
+        DRefract info;
+        DRay refracted = DRay_Refract(&ray, &f.hit, ior, &info);
+        ray = ((refract_bits >> k) & 1u) && !info.tir ? refracted
+                                                      : DRay_Reflect(&ray, &f.hit);
+        f = Footprint_Closest(s, &ray, &o);
+    }
+    __global int* w = out_i + 10 * i;
+    w[0] = ray.from_prim;
+    w[1] = f.hit.prim;
+    vstore8(f.prim, 0, w + 2);
+    out_t[9 * i] = f.hit.prim >= 0 ? f.hit.t.s0 : INFINITY;
+    vstore8(f.t, 0, out_t + 9 * i + 1);
+}
