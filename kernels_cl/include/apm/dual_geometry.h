@@ -16,8 +16,8 @@ typedef struct DRay {
     float tmin, tmax;
     // The primitive the ray leaves (-1: none) and whether it leaves into a sphere's
     // inside. Only the centre's origin is offset off that surface: a neighbour's
-    // predicted origin lies on its tangent plane, and from tmin = 0 would hit it again
-    // at t ~ 0 (the near root when entering a sphere). So the footprint traversal
+    // predicted origin lies on the surface's expansion, and where the neighbours spread
+    // wide it re-hit the surface at t ~ 0 from tmin = 0. So the footprint traversal
     // (footprint.h) takes no hit on it but a sphere's far root when leaving inward.
     int from_prim;
     bool from_inside;
