@@ -121,6 +121,7 @@ TEST(SceneDefaults, SettingsJsonHoldsEveryEffectiveSetting) {
                      "caustic": 5000, "global": 100000, "split": 2, "max_depth": 3,
                      "caustic_spread": 0, "aa_midpoints": false,
                      "highlight_threshold": 0.1},
+        "final_gather": {"rays": 64, "record_stride": 4},
         "output": {"exposure": 0},
         "mode": "adaptive",
         "indirect": "direct",

@@ -14,7 +14,7 @@ class PhotonMapIndirect final : public IndirectEstimate {
 
     // Only photons with at least one diffuse bounce behind them: first hits are the
     // direct light, and specular-only paths are the caustic map's, both counted apart.
-    void prepare(const PhotonTraceResult& photons) override {
+    void prepare(const PhotonTraceResult& photons, uint32_t, HostPool&) override {
         std::vector<abi::Photon> indirect;
         for (const auto& p : photons.global)
             if (p.info & APM_PHOTON_DIFFUSE_BEFORE) indirect.push_back(p);
@@ -48,10 +48,12 @@ class PhotonMapIndirect final : public IndirectEstimate {
 
 }  // namespace
 
-std::unique_ptr<IndirectEstimate> make_indirect_estimate(const RenderPlan& plan) {
-    switch (plan.indirect) {
+std::unique_ptr<IndirectEstimate> make_indirect_estimate(const RenderContext& context) {
+    switch (context.plan.indirect) {
         case IndirectEstimator::Direct:
-            return std::make_unique<PhotonMapIndirect>(plan.estimate);
+            return std::make_unique<PhotonMapIndirect>(context.plan.estimate);
+        case IndirectEstimator::FinalGather:
+            return make_final_gather(context);
     }
     return nullptr;
 }

@@ -4,12 +4,12 @@
 
 namespace apm {
 
-PhotonMaps build_maps(const RenderPlan& plan, const PhotonTraceResult& photons) {
+PhotonMaps build_maps(const PhotonTraceResult& photons, uint32_t seed,
+                      IndirectEstimate& indirect, HostPool& pool) {
     auto t = std::chrono::steady_clock::now();
     PhotonMaps maps;
     maps.caustic = PhotonMap(photons.caustic);
-    maps.indirect = make_indirect_estimate(plan);
-    maps.indirect->prepare(photons);
+    indirect.prepare(photons, seed, pool);
     maps.seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
     return maps;

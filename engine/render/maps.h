@@ -1,5 +1,5 @@
 // The maps stage: the caustic map's kd-tree, and whatever the indirect estimate
-// builds from the global photons.
+// builds from the global photons (IndirectEstimate::prepare).
 #pragma once
 
 #include <memory>
@@ -11,10 +11,10 @@ namespace apm {
 
 struct PhotonMaps {
     PhotonMap caustic;
-    std::unique_ptr<IndirectEstimate> indirect;
     double seconds = 0;
 };
 
-PhotonMaps build_maps(const RenderPlan& plan, const PhotonTraceResult& photons);
+PhotonMaps build_maps(const PhotonTraceResult& photons, uint32_t seed,
+                      IndirectEstimate& indirect, HostPool& pool);
 
 }  // namespace apm

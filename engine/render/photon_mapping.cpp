@@ -24,6 +24,7 @@ PhotonMappingIntegrator::PhotonMappingIntegrator(const RenderContext& c)
       tracer_(c.cl, c.device, c.scene.lights, c.scene.caustic_targets,
               c.scene.ray_epsilon, c.plan.kernel_options),
       eye_(c.cl, c.device, c.plan, c.scene.ray_epsilon),
+      indirect_(make_indirect_estimate(c)),
       pool_(c.plan.threads) {}
 
 RenderResult PhotonMappingIntegrator::render_pass(const PassSpec& pass,
@@ -31,14 +32,14 @@ RenderResult PhotonMappingIntegrator::render_pass(const PassSpec& pass,
     const RenderPlan& plan = ctx_.plan;
     PhotonTraceResult photons = trace_photons(tracer_, plan, pass.seed, progress);
     if (progress) progress(-1, "kd-trees");
-    PhotonMaps maps = build_maps(plan, photons);
+    PhotonMaps maps = build_maps(photons, pass.seed, *indirect_, pool_);
 
     RenderResult result;
     Frame& fr = result.frame;
     fr.resize(plan.width, plan.height);
     eye_.set_seed(pass.seed);
     EyePassResult eye = run_eye_pass(eye_, plan, ctx_.scene.materials, maps.caustic,
-                                     *maps.indirect, pool_, fr, progress);
+                                     *indirect_, pool_, fr, progress);
 
     const long long light_oversampled = light_decision_maps(plan, eye.counts, fr);
     photon_density(ctx_.scene.camera, photons.caustic, fr.photon_density);
@@ -49,9 +50,8 @@ RenderResult PhotonMappingIntegrator::render_pass(const PassSpec& pass,
                      {"global", map_json(photons.global_stats)}};
     st["photons"]["global"]["emitted_power"] =
         vec_json(photons.global_stats.emitted_power);
-    st["photons"].update(maps.indirect->stats());
-    st["photons"]["map_bytes"] =
-        maps.caustic.memory_bytes() + maps.indirect->memory_bytes();
+    st["photons"].update(indirect_->stats());
+    st["photons"]["map_bytes"] = maps.caustic.memory_bytes() + indirect_->memory_bytes();
     st["pixels"] = {{"total", plan.width * plan.height},
                     {"light_oversampled", light_oversampled},
                     {"aa_supersampled", eye.aa_supersampled}};
@@ -64,6 +64,7 @@ RenderResult PhotonMappingIntegrator::render_pass(const PassSpec& pass,
                     // Of which: the eye and direct-light kernels; the rest is gathers.
                     {"eye_kernels", eye.kernel_seconds},
                     {"gathers", eye.seconds - eye.kernel_seconds}};
+    st.merge_patch(indirect_->pass_stats());
     result.caustic_photons = std::move(photons.caustic);
     result.global_photons = std::move(photons.global);
     return result;

@@ -5,6 +5,7 @@
 
 #include "engine/photon/photon_tracer.h"
 #include "engine/render/eye_pass.h"
+#include "engine/render/indirect.h"
 #include "engine/render/integrator.h"
 #include "engine/render/parallel.h"
 
@@ -19,6 +20,7 @@ class PhotonMappingIntegrator final : public Integrator {
     RenderContext ctx_;
     PhotonTracer tracer_;
     EyePass eye_;
+    std::unique_ptr<IndirectEstimate> indirect_;
     HostPool pool_;
 };
 

@@ -16,6 +16,11 @@ const char* to_string(IntegratorKind k) {
     return "?";
 }
 
+namespace {
+// The side of a stratified grid of n samples (n a perfect square: the scene checks it).
+int square_side(int n) { return static_cast<int>(std::lround(std::sqrt(n))); }
+}  // namespace
+
 RenderPlan make_plan(const Scene& scene, int threads) {
     RenderPlan p;
     p.mode = scene.mode;
@@ -47,8 +52,7 @@ RenderPlan make_plan(const Scene& scene, int threads) {
     eye.adaptive_light = adaptive && scene.adaptive.light;
     eye.aa_midpoints = scene.adaptive.aa_midpoints;
     eye.aa_n = scene.sampling.aa;
-    const int side =
-        static_cast<int>(std::lround(std::sqrt(scene.sampling.light_samples)));
+    const int side = square_side(scene.sampling.light_samples);
     eye.light_samples_x = side;
     eye.light_samples_y = scene.sampling.light_samples / side;
     eye.max_specular_depth = scene.sampling.max_specular_depth;
@@ -75,6 +79,9 @@ RenderPlan make_plan(const Scene& scene, int threads) {
 
     p.estimate = {scene.photons.k, scene.photons.max_radius, scene.photons.filter,
                   scene.photons.cone_k};
+    const int rays = scene.final_gather.rays;
+    p.final_gather = {square_side(rays), rays / square_side(rays),
+                      scene.final_gather.record_stride};
     return p;
 }
 
@@ -85,6 +92,7 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(EyeSettings, adaptive_aa, adaptive_light, aa_
                                    aa_n, light_samples_x, light_samples_y,
                                    max_specular_depth, min_throughput,
                                    highlight_threshold, seed)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(FinalGatherSettings, rays_x, rays_y, record_stride)
 void to_json(nlohmann::json& j, const EstimateSettings& e) {
     j = {{"k", e.k},
          {"max_radius", e.max_radius},
@@ -103,7 +111,8 @@ nlohmann::json RenderPlan::to_json() const {
             {"kernel_options", kernel_options},
             {"emission", emission},
             {"eye", eye},
-            {"estimate", estimate}};
+            {"estimate", estimate},
+            {"final_gather", final_gather}};
 }
 
 }  // namespace apm

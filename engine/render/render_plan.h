@@ -31,6 +31,13 @@ struct EyeSettings {
     uint32_t seed = 1;
 };
 
+// indirect: final_gather (docs/METHOD.md §9): rays_x * rays_y stratified cosine rays per
+// shading point, reading irradiance precomputed at every record_stride-th global photon.
+struct FinalGatherSettings {
+    int rays_x = 8, rays_y = 8;
+    int record_stride = 4;
+};
+
 struct RenderPlan {
     Mode mode = Mode::Adaptive;
     IntegratorKind integrator = IntegratorKind::PhotonMapping;
@@ -43,6 +50,7 @@ struct RenderPlan {
     EmissionSettings emission;   // step 1: budgets and refinement
     EyeSettings eye;             // step 2: AA and the area light
     EstimateSettings estimate;   // photon-map density estimates
+    FinalGatherSettings final_gather;
     // One line per --set budget this plan ignores, naming the key it uses.
     std::vector<std::string> warnings;
 

@@ -92,8 +92,9 @@ struct CameraSpec {
 
 enum class Mode { Adaptive, Conventional };
 // How the photon-mapping integrator estimates indirect light at a shading point:
-// Direct reads the global photon map's density estimate there (the paper's choice).
-enum class IndirectEstimator { Direct };
+// Direct reads the global photon map's density estimate there (the paper's choice);
+// FinalGather traces gather rays to precomputed irradiance (docs/METHOD.md §9).
+enum class IndirectEstimator { Direct, FinalGather };
 enum class PhotonFilter { None, Cone };
 
 struct PhotonSettings {
@@ -131,6 +132,12 @@ struct AdaptiveSettings {
     float highlight_threshold = 0.1f;  // Phong lobe value, relative to its peak
 };
 
+// indirect: final_gather (docs/METHOD.md §9).
+struct GatherSettings {
+    int rays = 64;          // stratified cosine rays per shading point (a perfect square)
+    int record_stride = 4;  // irradiance precomputed at every n-th global photon
+};
+
 struct OutputSettings {
     float exposure = 0;  // PNG preview: multiply by 2^exposure before tone mapping
 };
@@ -149,6 +156,7 @@ struct Scene {
     PhotonSettings photons;
     SamplingSettings sampling;
     AdaptiveSettings adaptive;
+    GatherSettings final_gather;
     OutputSettings output;
     Mode mode = Mode::Adaptive;
     IndirectEstimator indirect = IndirectEstimator::Direct;

@@ -57,7 +57,9 @@ struct Named {
 
 constexpr Named<Mode> kModes[] = {{"adaptive", Mode::Adaptive},
                                   {"conventional", Mode::Conventional}};
-constexpr Named<IndirectEstimator> kIndirect[] = {{"direct", IndirectEstimator::Direct}};
+constexpr Named<IndirectEstimator> kIndirect[] = {
+    {"direct", IndirectEstimator::Direct},
+    {"final_gather", IndirectEstimator::FinalGather}};
 constexpr Named<PhotonFilter> kFilters[] = {{"cone", PhotonFilter::Cone},
                                             {"none", PhotonFilter::None}};
 constexpr Named<MaterialType> kMaterialTypes[] = {
@@ -214,6 +216,12 @@ const Fields<AdaptiveSettings> kAdaptiveFields = {
     {.key = "highlight_threshold",
      .member = &AdaptiveSettings::highlight_threshold,
      .rule = kUnit},
+};
+const Fields<GatherSettings> kGatherFields = {
+    {.key = "rays", .member = &GatherSettings::rays, .rule = kPerfectSquare},
+    {.key = "record_stride",
+     .member = &GatherSettings::record_stride,
+     .rule = kAtLeastOne},
 };
 const Fields<OutputSettings> kOutputFields = {
     {.key = "exposure", .member = &OutputSettings::exposure},
@@ -731,6 +739,7 @@ const std::vector<Loader::Section>& Loader::sections() {
         struct_section("photons", kPhotonFields, &member<&Scene::photons>),
         struct_section("sampling", kSamplingFields, &member<&Scene::sampling>),
         struct_section("adaptive", kAdaptiveFields, &member<&Scene::adaptive>),
+        struct_section("final_gather", kGatherFields, &member<&Scene::final_gather>),
         struct_section("output", kOutputFields, &member<&Scene::output>),
         value_section(kRootFields[0]),
         value_section(kRootFields[1]),

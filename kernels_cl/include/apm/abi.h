@@ -240,6 +240,29 @@ typedef struct HitRecord {
     int pad;
 } HitRecord;
 
+// ---- Final gathering (indirect: final_gather; kernels_cl/final_gather.cl) ----
+typedef struct GatherParams {
+    int num_points;  // shading points in this launch
+    int rays_x;      // rays_x * rays_y stratified cosine rays per point
+    int rays_y;
+    int max_specular_depth;  // specular bounces a gather ray follows at most
+    float ray_epsilon;
+    uint seed;
+    int pad0, pad1;
+} GatherParams;
+
+// Where one gather ray ends: the diffuse or glossy point it reaches through any mirrors
+// and glass, with the throughput of those bounces. weight = 0: it adds nothing (a miss,
+// an emitter, or more than max_specular_depth bounces).
+typedef struct GatherHit {
+    Float3 position;
+    int material;
+    Float3 normal;  // facing the gather ray
+    int pad0;
+    Float3 weight;
+    int pad1;
+} GatherHit;
+
 #if !APM_DEVICE_CODE
 }  // namespace apm::abi
 #endif
@@ -298,6 +321,10 @@ APM_ABI_LAYOUT(EyeParams, 64, first_pixel, 0, num_pixels, 4, aa_n, 8, max_hits, 
                adaptive_light, 48, aa_midpoints, 52, highlight_threshold, 56, pad, 60);
 APM_ABI_LAYOUT(HitRecord, 64, position, 0, material, 12, normal, 16, pixel, 28, weight,
                32, sample, 44, wo, 48, pad, 60);
+APM_ABI_LAYOUT(GatherParams, 32, num_points, 0, rays_x, 4, rays_y, 8, max_specular_depth,
+               12, ray_epsilon, 16, seed, 20, pad0, 24, pad1, 28);
+APM_ABI_LAYOUT(GatherHit, 48, position, 0, material, 12, normal, 16, pad0, 28, weight, 32,
+               pad1, 44);
 APM_ABI_LAYOUT(PixelInspect, 624, points, 0, hops, 4, disagree, 8, refract_bits, 12, dx,
                16, dy, 48, centre, 80, predicted, 112, actual, 368);
 

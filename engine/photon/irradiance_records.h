@@ -1,0 +1,63 @@
+// Precomputed irradiance (Christensen 1999, "Faster photon map global illumination"):
+// the global map's irradiance estimate made once at a subset of its photons and stored
+// with each photon's normal, so that a final-gather ray reads one nearby record instead
+// of searching k photons (docs/METHOD.md §9).
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+#include "engine/photon/photon_map.h"
+
+namespace apm {
+
+class IrradianceRecords {
+  public:
+    // A record agrees with a query normal when dot(n_record, n) exceeds this.
+    static constexpr float kNormalAgree = 0.9f;
+    // Records searched for one that agrees, nearest first.
+    static constexpr int kCandidates = 8;
+
+    IrradianceRecords() = default;
+    // Records at photons 0, stride, 2 stride, ... of `map`; `ranges(n, f)` runs
+    // f(begin, end) over [0, n) (in parallel or not). Lookups search within
+    // 2 * settings.max_radius.
+    template <class Ranges>
+    IrradianceRecords(const PhotonMap& map, int stride, const EstimateSettings& settings,
+                      Ranges&& ranges);
+
+    // The irradiance of the nearest record to x whose normal agrees with n (among the
+    // kCandidates nearest), else false.
+    bool lookup(Vec3 x, Vec3 n, Vec3& irradiance) const;
+
+    size_t size() const { return records_.size(); }
+    size_t memory_bytes() const { return records_.memory_bytes(); }
+    // The records as photons: position, the photon's normal, power = irradiance (W/m^2).
+    const std::vector<abi::Photon>& records() const { return records_.photons(); }
+
+  private:
+    void build(std::vector<abi::Photon> records, const EstimateSettings& settings);
+    PhotonMap records_;
+    EstimateSettings search_;
+};
+
+template <class Ranges>
+IrradianceRecords::IrradianceRecords(const PhotonMap& map, int stride,
+                                     const EstimateSettings& settings, Ranges&& ranges) {
+    const std::vector<abi::Photon>& photons = map.photons();
+    const size_t step = static_cast<size_t>(stride);
+    std::vector<abi::Photon> records((photons.size() + step - 1) / step);
+    ranges(static_cast<int>(records.size()), [&](int b, int e) {
+        for (int i = b; i < e; ++i) {
+            abi::Photon r = photons[static_cast<size_t>(i) * step];
+            const abi::Float3& x = r.position;
+            Vec3 irradiance =
+                map.irradiance(Vec3(x.x, x.y, x.z), decode_oct(r.normal_oct), settings);
+            r.power = {irradiance.x, irradiance.y, irradiance.z};
+            records[static_cast<size_t>(i)] = r;
+        }
+    });
+    build(std::move(records), settings);
+}
+
+}  // namespace apm

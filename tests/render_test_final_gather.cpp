@@ -1,0 +1,140 @@
+// indirect: final_gather (docs/METHOD.md §9): each light path counted once (the furnace's
+// energy), agreement with the global map's dense estimate on the Cornell walls, and the
+// gather's stats.
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "engine/render/renderer.h"
+#include "tests/support/render.h"
+
+namespace apm {
+namespace {
+
+using test::concat;
+using test::render_file;
+
+double mean(const std::vector<float>& rgb) {
+    double s = 0;
+    for (float v : rgb) s += v;
+    return s / static_cast<double>(rgb.size());
+}
+
+// scenes/furnace.yaml: albedo rho = 0.5, Phi = 12 pi, wall area A = 24. Every bounce
+// after the first diffuse hit carries rho Phi / ((1 - rho) A) = pi / 2 of mean
+// irradiance, so the indirect layer's radiance is rho / pi * pi / 2 = 0.25; the
+// interreflected field of a furnace is nearly uniform, so the image mean is within
+// 1 % of the area mean (measured: 0.2499).
+TEST(FinalGather, FurnaceCountsEveryPathOnce) {
+    const std::string path = "scenes/furnace.yaml";
+    RenderResult fg = render_file(path, {{"indirect", "final_gather"}});
+    RenderResult pm = render_file(path, {{"indirect", "direct"}});
+    const double indirect = mean(fg.frame.indirect), direct = mean(fg.frame.direct);
+    std::printf(
+        "furnace: final gather indirect %.4f (analytic 0.25), direct %.4f; "
+        "beauty %.4f vs the global map's %.4f\n",
+        indirect, direct, mean(fg.frame.beauty), mean(pm.frame.beauty));
+    EXPECT_EQ(fg.frame.direct, pm.frame.direct);  // the same eye pass
+    EXPECT_NEAR(indirect / 0.25, 1.0, 0.02);
+    EXPECT_NEAR(mean(fg.frame.beauty) / mean(pm.frame.beauty), 1.0, 0.02);
+    // Direct light counted again by the gather (records of all photons read at the
+    // shading point itself, or gather rays adding emitters) would add ~the direct
+    // layer's mean (0.27) to the indirect one: far outside the 2 % above.
+    ASSERT_GT(direct / 0.25, 0.5);
+}
+
+// An area light inside the box: gather rays that hit it add nothing (the eye pass's
+// direct light has it). Counting its radiance would raise the indirect layer by about
+// the light's cosine-weighted solid angle times its radiance (~10 % here).
+TEST(FinalGather, GatherRaysThatHitTheLightAddNothing) {
+    const char* yaml = R"(
+image: {width: 48, height: 48}
+camera: {position: [0, 0, 0.9], look_at: [0, -0.3, -1], fov: 90}
+materials: {wall: {type: diffuse, albedo: 0.5}}
+shapes:
+  - {type: box, min: [-1, -1, -1], max: [1, 1, 1], material: wall}
+lights:
+  - {type: area, center: [0, 0.99, 0], edge1: [1, 0, 0], edge2: [0, 0, 1], radiance: 2}
+photons: {caustic: 0, global: 200000, k: 100, max_radius: 0.2}
+sampling: {light_samples: 16, aa: 1}
+mode: conventional
+)";
+    ClContext cl;
+    RenderResult fg = render(
+        load_scene_from_string(yaml, "box.yaml", {{"indirect", "final_gather"}}), cl);
+    RenderResult pm = render(load_scene_from_string(yaml, "box.yaml"), cl);
+    const double a = mean(fg.frame.indirect), b = mean(pm.frame.indirect);
+    std::printf("area-lit box: indirect %.4f (final gather) vs %.4f (global map)\n", a,
+                b);
+    EXPECT_NEAR(a / b, 1.0, 0.03);
+}
+
+// The stats: one gather ray per stratum at every shading point (no specular surfaces
+// in the furnace, so no ray continues), one record per record_stride global photons.
+TEST(FinalGather, StatsCountRaysPixelsAndRecords) {
+    RenderResult r =
+        render_file("scenes/furnace.yaml", {{"indirect", "final_gather"},
+                                            {"final_gather.rays", "16"},
+                                            {"final_gather.record_stride", "5"},
+                                            {"image.width", "20"},
+                                            {"image.height", "10"}});
+    const auto& st = r.stats;
+    EXPECT_EQ(st["pixels"]["final_gathered"], 200);
+    EXPECT_EQ(st["indirect"]["final_gather_rays"], 200 * 16);
+    const long long stored = st["photons"]["global"]["stored"];
+    EXPECT_EQ(st["indirect"]["irradiance_records"], (stored + 4) / 5);
+    EXPECT_EQ(st["plan"]["final_gather"]["rays_x"], 4);
+}
+
+// The reference for the walls: today the global map's own estimate at 5x the photons,
+// conventional. When `--mode reference` (the path tracer) lands, the reference becomes
+// that render: change this one function.
+RenderResult cornell_reference(const std::vector<Override>& base) {
+    return render_file(
+        "scenes/cornell.yaml",
+        concat(base, {{"mode", "conventional"}, {"photons.global", "1000000"}}));
+}
+
+// Region means of the room's walls (luminance of the beauty), the final gather against
+// the reference: within 3 % (measured at 60 x 90: at most 0.6 %). Not the ceiling: the
+// strip of it in view lies within 0.26 of the back wall, where the reference's density
+// estimate loses part of its disc past the edge (measured: the final gather 3-4 %
+// brighter there, as expected of an estimate made one bounce further away).
+TEST(FinalGather, CornellWallsAgreeWithTheReference) {
+    const std::vector<Override> base = {{"image.width", "60"},
+                                        {"image.height", "90"},
+                                        {"sampling.aa", "2"},
+                                        {"sampling.light_samples", "16"}};
+    RenderResult ref = cornell_reference(base);
+    RenderResult fg =
+        render_file("scenes/cornell.yaml", concat(base, {{"mode", "conventional"},
+                                                         {"indirect", "final_gather"},
+                                                         {"photons.global", "200000"}}));
+    struct Region {
+        const char* name;
+        int x0, x1, y0, y1;
+    };
+    const Region regions[] = {{"back wall", 22, 38, 20, 40},
+                              {"left wall", 1, 6, 20, 60},
+                              {"right wall", 54, 59, 20, 60},
+                              {"floor", 5, 20, 80, 88}};
+    auto region_mean = [](const Frame& f, const Region& r) {
+        double s = 0;
+        for (int y = r.y0; y < r.y1; ++y)
+            for (int x = r.x0; x < r.x1; ++x) {
+                const float* p = &f.beauty[3 * (static_cast<size_t>(y) * f.width + x)];
+                s += luminance(Vec3(p[0], p[1], p[2]));
+            }
+        return s / ((r.x1 - r.x0) * (r.y1 - r.y0));
+    };
+    for (const Region& r : regions) {
+        const double a = region_mean(fg.frame, r), b = region_mean(ref.frame, r);
+        std::printf("%-10s final gather %.4f, reference %.4f (%+.2f %%)\n", r.name, a, b,
+                    100 * (a / b - 1));
+        EXPECT_NEAR(a / b, 1.0, 0.03) << r.name;
+    }
+}
+
+}  // namespace
+}  // namespace apm
