@@ -2,6 +2,7 @@
 // stratified cosine-distributed rays, each followed through mirrors and glass to the
 // diffuse or glossy point it reaches. The host reads the precomputed irradiance there.
 #include "apm/bvh.h"
+#include "apm/dual_geometry.h"
 #include "apm/material.h"
 
 // Every gather ray leaves its surface here: the origin lifted eps along n, the normal on
@@ -15,38 +16,33 @@ APM_INLINE Ray Gather_Spawn(float3 x, float3 n, float3 d, float eps) {
     return r;
 }
 
-// One work-item per (point, ray): ray k of point i is work-item i * rays + k.
-// A dielectric is reflected or refracted at random by its Fresnel reflectance (one path
-// per ray, its expected weight the two branches' sum).
-__kernel void Gather_Trace(__global const BvhNode* nodes, __global const Prim* prims,
-                           __global const Material* materials, GatherParams params,
-                           __global const HitRecord* points, __global GatherHit* out,
-                           __global volatile int* rays) {
-    const int per_point = params.rays_x * params.rays_y;
-    const int gid = get_global_id(0);
-    if (gid >= params.num_points * per_point) return;
-    const int k = gid % per_point;
-    const HitRecord hr = points[gid / per_point];
-    const float3 n0 = F3(hr.normal);
-    Rng rng =
-        Rng_Init(params.seed, (uint)hr.pixel, hr.sample * (uint)per_point + (uint)k);
-    float u1 = ((float)(k % params.rays_x) + Rng_Next(&rng)) / (float)params.rays_x;
-    float u2 = ((float)(k / params.rays_x) + Rng_Next(&rng)) / (float)params.rays_y;
-    Ray ray = Gather_Spawn(F3(hr.position), n0, Sample_CosineHemisphere(n0, u1, u2),
-                           params.ray_epsilon);
+// The stratified cosine direction of ray k of rays_x * rays_y about n, in the frame
+// (t, b, n).
+APM_INLINE float3 Gather_Local(GatherParams params, int k, Rng* rng) {
+    float u1 = ((float)(k % params.rays_x) + Rng_Next(rng)) / (float)params.rays_x;
+    float u2 = ((float)(k / params.rays_x) + Rng_Next(rng)) / (float)params.rays_y;
+    float2 d = Sample_ConcentricDisk(u1, u2);
+    return (float3)(d.x, d.y, sqrt(fmax(0.0f, 1.0f - d.x * d.x - d.y * d.y)));
+}
 
-    SceneRef s = {nodes, prims};
+// Follows `ray` through mirrors and glass to the diffuse or glossy point it reaches. A
+// dielectric is reflected or refracted at random by its Fresnel reflectance (one path
+// per ray, its expected weight the two branches' sum). *prim: the primitive of the
+// first hit when that is the gather hit itself (no specular bounce), else -1.
+APM_INLINE GatherHit Gather_Follow(SceneRef s, __global const Material* materials,
+                                   GatherParams params, Ray ray, Rng* rng, int* traced,
+                                   int* prim) {
     GatherHit g;
     g.position = g.normal = g.weight = ToFloat3((float3)(0.0f));
     g.material = -1;
     g.pad0 = g.pad1 = 0;
+    *prim = -1;
     float3 throughput = (float3)(1.0f);
-    int traced = 0;
     for (int depth = 0;; ++depth) {
-        ++traced;
+        ++*traced;
         Hit h = Bvh_Traverse(s, &ray, false);
         if (h.prim < 0) break;
-        __global const Prim* p = prims + h.prim;
+        __global const Prim* p = s.prims + h.prim;
         __global const Material* m = materials + p->material;
         // An emitter seen directly: the eye pass's direct light has it; seen through
         // mirrors or glass from a diffuse point: the caustic map has it.
@@ -60,15 +56,136 @@ __kernel void Gather_Trace(__global const BvhNode* nodes, __global const Prim* p
             g.normal = ToFloat3(n);
             g.material = p->material;
             g.weight = ToFloat3(throughput);
+            if (depth == 0) *prim = h.prim;
             break;
         }
         if (depth >= params.max_specular_depth) break;
         Specular sp = Specular_At(m, ray.d, n, front);
-        bool refract = sp.fresnel < 1.0f && Rng_Next(&rng) >= sp.fresnel;
+        bool refract = sp.fresnel < 1.0f && Rng_Next(rng) >= sp.fresnel;
         if (m->type == APM_MAT_MIRROR || refract) throughput *= F3(m->color0);
         float3 d = refract ? Refract(ray.d, n, sp.eta) : Reflect(ray.d, n);
         ray = Gather_Spawn(xh, refract ? -n : n, d, params.ray_epsilon);
     }
+    return g;
+}
+
+// One work-item per (point, ray): ray k of point i is work-item i * rays + k.
+__kernel void Gather_Trace(__global const BvhNode* nodes, __global const Prim* prims,
+                           __global const Material* materials, GatherParams params,
+                           __global const HitRecord* points, __global GatherHit* out,
+                           __global volatile int* rays) {
+    const int per_point = params.rays_x * params.rays_y;
+    const int gid = get_global_id(0);
+    if (gid >= params.num_points * per_point) return;
+    const int k = gid % per_point;
+    const HitRecord hr = points[gid / per_point];
+    const float3 n = F3(hr.normal);
+    Rng rng =
+        Rng_Init(params.seed, (uint)hr.pixel, hr.sample * (uint)per_point + (uint)k);
+    float3 l = Gather_Local(params, k, &rng), t, b;
+    Onb_Build(n, &t, &b);
+    Ray ray = Gather_Spawn(F3(hr.position), n, normalize(l.x * t + l.y * b + l.z * n),
+                           params.ray_epsilon);
+    int traced = 0, prim;
+    out[gid] = Gather_Follow((SceneRef){nodes, prims}, materials, params, ray, &rng,
+                             &traced, &prim);
     atomic_add(rays, traced);
-    out[gid] = g;
+}
+
+// ---- The irradiance cache's records (docs/METHOD.md §9) ----
+// Onb_Build with derivatives: the gather frame follows the dual normal, so the gather
+// directions turn with it (the rotational gradient).
+APM_INLINE void DOnb_Build(DVec3 n, DVec3* t, DVec3* b) {
+    float s = n.z.s0 >= 0.0f ? 1.0f : -1.0f;
+    Dual a = -Dual_Recip(Dual_AddF(n.z, s));
+    Dual c = Dual_Mul(Dual_Mul(n.x, n.y), a);
+    *t = DVec3_Make(Dual_AddF(s * Dual_Mul(Dual_Sqr(n.x), a), 1.0f), s * c, -s * n.x);
+    *b = DVec3_Make(c, Dual_AddF(Dual_Mul(Dual_Sqr(n.y), a), s), -n.y);
+}
+
+// One work-item per (record, ray). A record is the camera ray through image point
+// points[i] (pixels), with derivatives with respect to it, to its first hit; when that
+// hit is diffuse or glossy, its gather rays leave it in a frame that follows the hit's
+// dual normal, and a ray that reaches a diffuse point without a specular bounce
+// returns that point's derivatives (the translational and rotational parts together).
+// Rays through mirrors or glass return zero derivatives. Ray 0 writes the record's
+// primary hit (material -1: not diffuse or glossy, no record).
+__kernel void Gather_Records(__global const BvhNode* nodes, __global const Prim* prims,
+                             __global const Material* materials,
+                             __global const Camera* camera, GatherParams params,
+                             __global const float* points, __global HitRecord* primaries,
+                             __global GatherDualHit* out, __global volatile int* rays) {
+    const int per_point = params.rays_x * params.rays_y;
+    const int gid = get_global_id(0);
+    if (gid >= params.num_points * per_point) return;
+    const int k = gid % per_point, i = gid / per_point;
+    const float px = points[2 * i], py = points[2 * i + 1];
+    SceneRef s = {nodes, prims};
+    DRay eye = DRay_Camera(camera, px, py);
+    Ray r = {DVec3_Value(eye.o), DVec3_Value(eye.d), 0.0f, INFINITY};
+    Hit h = Bvh_Traverse(s, &r, false);
+    DHit dh;
+    dh.prim = h.prim;
+    bool ok = h.prim >= 0 &&
+              !Material_IsSpecular(materials[prims[h.prim].material].type) &&
+              materials[prims[h.prim].material].type != APM_MAT_EMITTER &&
+              DPrim_Intersect(prims + h.prim, &eye, INFINITY, &dh.t, &dh.u, &dh.v);
+    GatherDualHit o;
+    o.position = o.normal = o.weight = o.dx_dpx = o.dx_dpy = ToFloat3((float3)(0.0f));
+    o.material = -1;
+    o.pad0 = o.pad1 = o.pad2 = o.pad3 = 0;
+    int traced = 1;
+    if (ok) {
+        DHit_Finish(&dh, prims, &eye);
+        bool front;
+        DVec3 n = DHit_FacingNormal(&dh, &eye, &front);
+        float3 x = DVec3_Value(dh.x), nv = DVec3_Value(n);
+        if (k == 0) {
+            HitRecord pr;
+            pr.position = ToFloat3(x);
+            pr.material = prims[h.prim].material;
+            pr.normal = ToFloat3(nv);
+            pr.pixel = (int)py * camera->width + (int)px;
+            pr.weight = ToFloat3((float3)(1.0f));
+            pr.sample = 0;
+            pr.wo = ToFloat3(-DVec3_Value(eye.d));
+            pr.pad = 0;
+            primaries[i] = pr;
+        }
+        Rng rng =
+            Rng_Init(params.seed, (uint)((int)py * camera->width + (int)px), (uint)k);
+        float3 l = Gather_Local(params, k, &rng);
+        DVec3 t, b;
+        DOnb_Build(n, &t, &b);
+        DRay g;
+        g.d = DVec3_Normalize(DVec3_Add(
+            DVec3_Add(DVec3_Scale(t, l.x), DVec3_Scale(b, l.y)), DVec3_Scale(n, l.z)));
+        Ray gv = Gather_Spawn(x, nv, DVec3_Value(g.d), params.ray_epsilon);
+        g.o = DVec3_AddF(dh.x, gv.o - x);
+        g.tmin = gv.tmin;
+        g.tmax = INFINITY;
+        int prim;
+        traced = 0;
+        GatherHit gh = Gather_Follow(s, materials, params, gv, &rng, &traced, &prim);
+        o.position = gh.position;
+        o.material = gh.material;
+        o.normal = gh.normal;
+        o.weight = gh.weight;
+        Dual tt, uu, vv;
+        if (prim >= 0 && DPrim_Intersect(prims + prim, &g, INFINITY, &tt, &uu, &vv)) {
+            DVec3 xg = DVec3_Add(g.o, DVec3_MulD(g.d, tt));
+            o.dx_dpx = ToFloat3((float3)(xg.x.s1, xg.y.s1, xg.z.s1));
+            o.dx_dpy = ToFloat3((float3)(xg.x.s2, xg.y.s2, xg.z.s2));
+        }
+    } else if (k == 0) {
+        HitRecord pr;
+        pr.position = pr.normal = pr.weight = pr.wo = ToFloat3((float3)(0.0f));
+        pr.material = -1;
+        pr.pixel = -1;
+        pr.sample = 0;
+        pr.pad = 0;
+        primaries[i] = pr;
+    }
+    atomic_add(rays, traced);
+    out[gid] = o;
 }

@@ -6,6 +6,10 @@
 
 #include <cmath>
 
+#include "engine/cl/device_scene.h"
+#include "engine/photon/photon_tracer.h"
+#include "engine/render/compile.h"
+#include "engine/render/final_gather.h"
 #include "engine/render/renderer.h"
 #include "tests/support/render.h"
 
@@ -134,6 +138,111 @@ TEST(FinalGather, CornellWallsAgreeWithTheReference) {
                     100 * (a / b - 1));
         EXPECT_NEAR(a / b, 1.0, 0.03) << r.name;
     }
+}
+
+}  // namespace
+}  // namespace apm
+
+namespace apm {
+namespace {
+
+using test::concat;
+using test::render_file;
+
+// The irradiance cache (final_gather.cache): the records' derivatives by the dual numbers
+// against central differences of the records' own E, on a floor lit by a small light
+// at a finite distance (E falls off smoothly across the image) with a wall beside it.
+// max_radius and record_stride keep ~30 records within the smooth field's support, well
+// under IrradianceRecords::kSmoothCandidates (so the field has no jumps).
+TEST(FinalGatherCache, RecordGradientsMatchFiniteDifferences) {
+    const char* yaml = R"(
+image: {width: 64, height: 48}
+camera: {position: [0, 2, 3], look_at: [0, 0, 0], fov: 50}
+materials: {white: {type: diffuse, albedo: 0.7}}
+shapes:
+  - {type: quad, corner: [-3, 0, 3], edge1: [6, 0, 0], edge2: [0, 0, -6], material: white}
+  - {type: quad, corner: [-3, 0, -1], edge1: [6, 0, 0], edge2: [0, 3, 0], material: white}
+lights:
+  - {type: point, position: [0.5, 1.0, 0.2], intensity: 3}
+photons: {caustic: 0, global: 400000, k: 100, max_radius: 0.06}
+final_gather: {rays: 256, record_stride: 8}
+indirect: final_gather
+mode: conventional
+)";
+    Scene scene = load_scene_from_string(yaml, "floor.yaml");
+    RenderPlan plan = make_plan(scene);
+    CompiledScene cs = compile_scene(scene);
+    ClContext cl;
+    DeviceScene dev(cl, cs.bvh.nodes, cs.prims, cs.materials, cs.lights, cs.camera);
+    PhotonTracer tracer(cl, dev, cs.lights, cs.caustic_targets, cs.ray_epsilon);
+    PhotonTraceResult photons = tracer.trace(plan.emission, scene.seed);
+    RenderContext ctx{cl, cs, dev, plan};
+    HostPool pool(plan.threads);
+    FinalGather fg(ctx);
+    fg.prepare(photons, 7, pool);
+
+    const float h = 0.05f;  // pixels; the gather's random numbers stay those of the pixel
+    std::vector<float> xy;
+    const int px[] = {12, 30, 50}, py[] = {30, 38, 44};
+    for (int y : py)
+        for (int x : px)
+            for (float dx : {0.0f, -h, h, 0.0f, 0.0f}) {
+                xy.push_back(x + 0.5f + dx);
+                xy.push_back(y + 0.5f);
+            }
+    // Rows of 5: the centre, x - h, x + h, then y - h, y + h.
+    for (size_t i = 0; i < xy.size(); i += 10) {
+        xy[i + 7] -= h;
+        xy[i + 9] += h;
+    }
+    std::vector<GatherRecord> r = fg.records(xy, pool);
+    // A central difference also sees a gather ray crossing an edge (a visibility
+    // change, which no derivative has): most components agree within 10 %, a few do
+    // not (measured: 16 of 18).
+    int agree = 0, total = 0;
+    for (size_t i = 0; i < r.size(); i += 5) {
+        ASSERT_TRUE(r[i].valid);
+        const double fd_x = (luminance(r[i + 2].e) - luminance(r[i + 1].e)) / (2 * h);
+        const double fd_y = (luminance(r[i + 4].e) - luminance(r[i + 3].e)) / (2 * h);
+        const double ad_x = luminance(r[i].de_dpx), ad_y = luminance(r[i].de_dpy);
+        std::printf("E %.4f  dE/dpx %+.5f (fd %+.5f)  dE/dpy %+.5f (fd %+.5f)\n",
+                    luminance(r[i].e), ad_x, fd_x, ad_y, fd_y);
+        for (auto [ad, fd] : {std::pair{ad_x, fd_x}, std::pair{ad_y, fd_y}}) {
+            agree += std::fabs(ad - fd) <= 0.1 * std::fabs(fd) + 2e-5;
+            ++total;
+        }
+    }
+    EXPECT_GE(agree, total * 3 / 4);
+}
+
+// A cached, interpolated image against the uncached gather, and refine.indirect against
+// the stats.
+TEST(FinalGatherCache, InterpolatedImageStaysCloseToTheUncachedGather) {
+    const std::vector<Override> base = {
+        {"image.width", "60"}, {"image.height", "90"}, {"indirect", "final_gather"}};
+    RenderResult plain = render_file("scenes/cornell.yaml", base);
+    RenderResult cached = render_file("scenes/cornell.yaml",
+                                      concat(base, {{"final_gather.cache", "true"}}));
+    double s = 0;
+    const auto& a = cached.frame.beauty;
+    const auto& b = plain.frame.beauty;
+    for (size_t i = 0; i < a.size(); ++i)
+        s += (a[i] - b[i]) * (a[i] - b[i]) / (b[i] * b[i] + 0.01);
+    const double rel_mse = s / a.size();
+    long long flagged = 0;
+    for (float v : cached.frame.refine_indirect) flagged += v == 1.0f;
+    const long long records = cached.stats["indirect"]["records"];
+    std::printf(
+        "relMSE cached vs uncached %.5f; %lld records of %zu pixels; rays %lld vs %lld\n",
+        rel_mse, records, cached.frame.refine_indirect.size(),
+        cached.stats["indirect"]["final_gather_rays"].get<long long>(),
+        plain.stats["indirect"]["final_gather_rays"].get<long long>());
+    EXPECT_LT(rel_mse, 0.01);
+    EXPECT_EQ(flagged, records);
+    EXPECT_LT(records, static_cast<long long>(cached.frame.refine_indirect.size()));
+    EXPECT_LT(cached.stats["indirect"]["final_gather_rays"].get<long long>(),
+              plain.stats["indirect"]["final_gather_rays"].get<long long>());
+    for (float v : plain.frame.refine_indirect) ASSERT_EQ(v, 0.0f);
 }
 
 }  // namespace

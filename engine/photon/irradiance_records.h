@@ -29,6 +29,14 @@ class IrradianceRecords {
     // The irradiance of the nearest record to x whose normal agrees with n (among the
     // kCandidates nearest), else false.
     bool lookup(Vec3 x, Vec3 n, Vec3& irradiance) const;
+    // Records the smooth field weighs at most (all within photons.max_radius, where
+    // records are as dense as k photons / record_stride: the field stays continuous).
+    static constexpr int kSmoothCandidates = 64;
+    // The smooth field of the irradiance cache: the agreeing records within
+    // h = photons.max_radius, weighted by (1 - d^2/h^2)^2 (zero at h, so a record that
+    // enters or leaves the search makes no jump), and its gradient: grad[a] = dE/dx_a
+    // (RGB). False where none agrees.
+    bool smooth(Vec3 x, Vec3 n, Vec3& irradiance, Vec3 grad[3]) const;
 
     size_t size() const { return records_.size(); }
     size_t memory_bytes() const { return records_.memory_bytes(); }
@@ -36,9 +44,12 @@ class IrradianceRecords {
     const std::vector<abi::Photon>& records() const { return records_.photons(); }
 
   private:
+    // The agreeing records near (x, n), nearest first.
+    const std::vector<PhotonNeighbor>& agreeing(Vec3 x, Vec3 n,
+                                                const EstimateSettings& search) const;
     void build(std::vector<abi::Photon> records, const EstimateSettings& settings);
     PhotonMap records_;
-    EstimateSettings search_;
+    EstimateSettings search_, smooth_;
 };
 
 template <class Ranges>

@@ -32,6 +32,8 @@ class IndirectEstimate {
     virtual nlohmann::json stats() const = 0;
     // Its part of the other sections of the pass's stats JSON (merged in), if any.
     virtual nlohmann::json pass_stats() const { return nlohmann::json::object(); }
+    // Its decision layers (refine.indirect), after the eye pass.
+    virtual void write_layers(Frame&) const {}
     virtual size_t memory_bytes() const = 0;
 };
 

@@ -41,6 +41,7 @@ RenderResult PhotonMappingIntegrator::render_pass(const PassSpec& pass,
     EyePassResult eye = run_eye_pass(eye_, plan, ctx_.scene.materials, maps.caustic,
                                      *indirect_, pool_, fr, progress);
 
+    indirect_->write_layers(fr);
     const long long light_oversampled = light_decision_maps(plan, eye.counts, fr);
     photon_density(ctx_.scene.camera, photons.caustic, fr.photon_density);
     photon_density(ctx_.scene.camera, photons.global, fr.photon_density);

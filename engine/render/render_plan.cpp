@@ -80,8 +80,9 @@ RenderPlan make_plan(const Scene& scene, int threads) {
     p.estimate = {scene.photons.k, scene.photons.max_radius, scene.photons.filter,
                   scene.photons.cone_k};
     const int rays = scene.final_gather.rays;
-    p.final_gather = {square_side(rays), rays / square_side(rays),
-                      scene.final_gather.record_stride};
+    const GatherSettings& fg = scene.final_gather;
+    p.final_gather = {square_side(rays), rays / square_side(rays), fg.record_stride,
+                      fg.cache,          fg.cache_spacing,         fg.cache_threshold};
     return p;
 }
 
@@ -92,7 +93,8 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(EyeSettings, adaptive_aa, adaptive_light, aa_
                                    aa_n, light_samples_x, light_samples_y,
                                    max_specular_depth, min_throughput,
                                    highlight_threshold, seed)
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(FinalGatherSettings, rays_x, rays_y, record_stride)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(FinalGatherSettings, rays_x, rays_y, record_stride,
+                                   cache, cache_spacing, cache_threshold)
 void to_json(nlohmann::json& j, const EstimateSettings& e) {
     j = {{"k", e.k},
          {"max_radius", e.max_radius},

@@ -33,9 +33,14 @@ struct EyeSettings {
 
 // indirect: final_gather (docs/METHOD.md §9): rays_x * rays_y stratified cosine rays per
 // shading point, reading irradiance precomputed at every record_stride-th global photon.
+// With cache: the irradiance cache of docs/METHOD.md §9 (records every cache_spacing
+// pixels, split where predictions disagree by more than cache_threshold).
 struct FinalGatherSettings {
     int rays_x = 8, rays_y = 8;
     int record_stride = 4;
+    bool cache = false;
+    int cache_spacing = 8;
+    float cache_threshold = 0.1f;
 };
 
 struct RenderPlan {

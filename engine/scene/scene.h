@@ -136,6 +136,10 @@ struct AdaptiveSettings {
 struct GatherSettings {
     int rays = 64;          // stratified cosine rays per shading point (a perfect square)
     int record_stride = 4;  // irradiance precomputed at every n-th global photon
+    bool cache = false;     // the irradiance cache placed by the dual numbers
+    int cache_spacing = 8;  // its coarse record grid, pixels
+    float cache_threshold = 0.1f;  // a cell is split where its corner predictions
+                                   // disagree by more than this fraction of E
 };
 
 struct OutputSettings {

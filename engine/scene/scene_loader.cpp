@@ -219,9 +219,16 @@ const Fields<AdaptiveSettings> kAdaptiveFields = {
 };
 const Fields<GatherSettings> kGatherFields = {
     {.key = "rays", .member = &GatherSettings::rays, .rule = kPerfectSquare},
+    {.key = "cache", .member = &GatherSettings::cache},
     {.key = "record_stride",
      .member = &GatherSettings::record_stride,
      .rule = kAtLeastOne},
+    {.key = "cache_spacing",
+     .member = &GatherSettings::cache_spacing,
+     .rule = kAtLeastOne},
+    {.key = "cache_threshold",
+     .member = &GatherSettings::cache_threshold,
+     .rule = kNonNegative},
 };
 const Fields<OutputSettings> kOutputFields = {
     {.key = "exposure", .member = &OutputSettings::exposure},

@@ -263,6 +263,21 @@ typedef struct GatherHit {
     int pad1;
 } GatherHit;
 
+// A cache record's gather ray (Gather_Records): a GatherHit's fields, with the
+// derivatives of the gather hit point with respect to the record's image-plane position.
+typedef struct GatherDualHit {
+    Float3 position;
+    int material;
+    Float3 normal;
+    int pad0;
+    Float3 weight;
+    int pad1;
+    Float3 dx_dpx;  // d position / d (image x), pixels
+    int pad2;
+    Float3 dx_dpy;  // d position / d (image y)
+    int pad3;
+} GatherDualHit;
+
 #if !APM_DEVICE_CODE
 }  // namespace apm::abi
 #endif
@@ -325,6 +340,8 @@ APM_ABI_LAYOUT(GatherParams, 32, num_points, 0, rays_x, 4, rays_y, 8, max_specul
                12, ray_epsilon, 16, seed, 20, pad0, 24, pad1, 28);
 APM_ABI_LAYOUT(GatherHit, 48, position, 0, material, 12, normal, 16, pad0, 28, weight, 32,
                pad1, 44);
+APM_ABI_LAYOUT(GatherDualHit, 80, position, 0, material, 12, normal, 16, pad0, 28, weight,
+               32, pad1, 44, dx_dpx, 48, pad2, 60, dx_dpy, 64, pad3, 76);
 APM_ABI_LAYOUT(PixelInspect, 624, points, 0, hops, 4, disagree, 8, refract_bits, 12, dx,
                16, dy, 48, centre, 80, predicted, 112, actual, 368);
 

@@ -1,0 +1,152 @@
+// Final gathering (Jensen) over precomputed irradiance (Christensen); docs/METHOD.md §9.
+// With cosine-distributed rays, E at a point is 1/N * sum weight_k * albedo_k * E(x'_k).
+#include "engine/render/final_gather.h"
+
+#include <algorithm>
+
+#include "engine/cl/cl_context.h"
+
+namespace apm {
+
+namespace {
+// Gather rays per kernel launch: bounds the hit buffers (48-80 bytes a ray).
+constexpr size_t kRaysPerLaunch = size_t{1} << 18;
+
+Vec3 vec(const abi::Float3& v) { return Vec3(v.x, v.y, v.z); }
+}  // namespace
+
+FinalGather::FinalGather(const RenderContext& c)
+    : cl_(c.cl),
+      device_(c.device),
+      materials_(c.scene.materials),
+      estimate_(c.plan.estimate) {
+    cl::Program program = c.cl.build("final_gather.cl", c.plan.kernel_options);
+    trace_ = cl::Kernel(program, "Gather_Trace");
+    dual_ = cl::Kernel(program, "Gather_Records");
+    params_.rays_x = c.plan.final_gather.rays_x;
+    params_.rays_y = c.plan.final_gather.rays_y;
+    params_.max_specular_depth = c.plan.eye.max_specular_depth;
+    params_.ray_epsilon = c.scene.ray_epsilon;
+    record_stride_ = c.plan.final_gather.record_stride;
+}
+
+void FinalGather::prepare(const PhotonTraceResult& photons, uint32_t seed,
+                          HostPool& pool) {
+    map_ = PhotonMap(photons.global);
+    records_ = IrradianceRecords(map_, record_stride_, estimate_,
+                                 [&](int n, auto f) { pool.ranges(n, f); });
+    params_.seed = seed;
+    rays_ = record_misses_ = 0;
+}
+
+// Runs `kernel` over points * N work-items; its last three arguments are (primaries,)
+// the hits and the ray counter.
+template <class Hit, class Kernel>
+std::vector<Hit> FinalGather::launch(Kernel& kernel, size_t points, const cl::Buffer& in,
+                                     const cl::Buffer* primaries) const {
+    abi::GatherParams p = params_;
+    p.num_points = static_cast<int>(points);
+    const size_t n = points * rays_per_point();
+    cl::Buffer out(cl_.context(), CL_MEM_WRITE_ONLY, n * sizeof(Hit));
+    int zero = 0;
+    cl::Buffer rays(cl_.context(), CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sizeof(int),
+                    &zero);
+    if (primaries)
+        set_args(kernel, device_.nodes, device_.prims, device_.materials, device_.camera,
+                 p, in, *primaries, out, rays);
+    else
+        set_args(kernel, device_.nodes, device_.prims, device_.materials, p, in, out,
+                 rays);
+    cl_.queue().enqueueNDRangeKernel(kernel, cl::NullRange, global_range(n),
+                                     cl::NDRange(kLocalSize));
+    std::vector<Hit> hits;
+    read_back(cl_, out, hits, n);
+    int traced = 0;
+    cl_.queue().enqueueReadBuffer(rays, CL_TRUE, 0, sizeof(int), &traced);
+    rays_ += traced;
+    return hits;
+}
+
+std::vector<Vec3> FinalGather::gather(const std::vector<abi::HitRecord>& points,
+                                      HostPool& pool) const {
+    std::vector<Vec3> e(points.size());
+    const size_t per_point = rays_per_point();
+    const size_t chunk = std::max<size_t>(1, kRaysPerLaunch / per_point);
+    for (size_t first = 0; first < points.size(); first += chunk) {
+        const size_t count = std::min(chunk, points.size() - first);
+        const std::vector<abi::HitRecord> part(points.begin() + first,
+                                               points.begin() + first + count);
+        const auto hits =
+            launch<abi::GatherHit>(trace_, count, upload(cl_, part), nullptr);
+        std::vector<int> misses(count, 0);
+        pool.ranges(static_cast<int>(count), [&](int b, int end) {
+            for (int i = b; i < end; ++i) {
+                Vec3 sum(0.0f);
+                for (size_t k = 0; k < per_point; ++k) {
+                    const abi::GatherHit& g = hits[i * per_point + k];
+                    if (g.material < 0) continue;
+                    // Where no record agrees (a corner, a thin object): the global map.
+                    const Vec3 x = vec(g.position), n = vec(g.normal);
+                    Vec3 irr;
+                    if (!records_.lookup(x, n, irr)) {
+                        irr = map_.irradiance(x, n, estimate_);
+                        ++misses[i];
+                    }
+                    sum = sum + vec(g.weight) * vec(materials_[g.material].color0) * irr;
+                }
+                e[first + i] = sum / static_cast<float>(per_point);
+            }
+        });
+        for (int m : misses) record_misses_ += m;
+    }
+    return e;
+}
+
+std::vector<GatherRecord> FinalGather::records(const std::vector<float>& xy,
+                                               HostPool& pool) const {
+    const size_t total = xy.size() / 2, per_point = rays_per_point();
+    std::vector<GatherRecord> out(total);
+    const size_t chunk = std::max<size_t>(1, kRaysPerLaunch / per_point);
+    for (size_t first = 0; first < total; first += chunk) {
+        const size_t count = std::min(chunk, total - first);
+        const std::vector<float> part(xy.begin() + 2 * first,
+                                      xy.begin() + 2 * (first + count));
+        cl::Buffer primaries(cl_.context(), CL_MEM_WRITE_ONLY,
+                             count * sizeof(abi::HitRecord));
+        const auto hits =
+            launch<abi::GatherDualHit>(dual_, count, upload(cl_, part), &primaries);
+        std::vector<abi::HitRecord> prim;
+        read_back(cl_, primaries, prim, count);
+        pool.ranges(static_cast<int>(count), [&](int b, int end) {
+            for (int i = b; i < end; ++i) {
+                GatherRecord& r = out[first + i];
+                r.valid = prim[i].material >= 0;
+                if (!r.valid) continue;
+                r.material = prim[i].material;
+                r.normal = vec(prim[i].normal);
+                Vec3 e(0.0f), dx(0.0f), dy(0.0f);
+                for (size_t k = 0; k < per_point; ++k) {
+                    const abi::GatherDualHit& g = hits[i * per_point + k];
+                    if (g.material < 0) continue;
+                    Vec3 irr, grad[3];
+                    if (!records_.smooth(vec(g.position), vec(g.normal), irr, grad))
+                        continue;
+                    // dL/dp = grad E(x') . dx'/dp; the weight and albedo are constant
+                    // along the surface.
+                    const Vec3 w = vec(g.weight) * vec(materials_[g.material].color0);
+                    const Vec3 jx = vec(g.dx_dpx), jy = vec(g.dx_dpy);
+                    e = e + w * irr;
+                    dx = dx + w * (grad[0] * jx.x + grad[1] * jx.y + grad[2] * jx.z);
+                    dy = dy + w * (grad[0] * jy.x + grad[1] * jy.y + grad[2] * jy.z);
+                }
+                const float inv = 1.0f / static_cast<float>(per_point);
+                r.e = e * inv;
+                r.de_dpx = dx * inv;
+                r.de_dpy = dy * inv;
+            }
+        });
+    }
+    return out;
+}
+
+}  // namespace apm

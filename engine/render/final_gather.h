@@ -1,0 +1,61 @@
+// The final gather's device and lookup work (docs/METHOD.md §9): gather rays from
+// shading points to precomputed irradiance, and the irradiance cache's records, the
+// gather at an image point with its derivatives by the dual numbers.
+#pragma once
+
+#include <vector>
+
+#include "engine/photon/irradiance_records.h"
+#include "engine/render/integrator.h"
+#include "engine/render/parallel.h"
+
+namespace apm {
+
+// The final gather at one image point: E and its derivatives per pixel of the image
+// plane. valid: the camera ray's first hit is diffuse or glossy.
+struct GatherRecord {
+    bool valid = false;
+    int material = -1;
+    Vec3 normal;
+    Vec3 e, de_dpx, de_dpy;  // W/m^2 (RGB), per pixel
+};
+
+class FinalGather {
+  public:
+    explicit FinalGather(const RenderContext& context);
+    // This pass's records, from every global photon (the gather is the only estimate
+    // of the paths with a bounce after the shading point, so E must hold all light).
+    void prepare(const PhotonTraceResult& photons, uint32_t seed, HostPool& pool);
+    // E at each point (nearest records at the gather hits).
+    std::vector<Vec3> gather(const std::vector<abi::HitRecord>& points,
+                             HostPool& pool) const;
+    // Records at image points xy (x0, y0, x1, y1, ..., pixels; the smooth record field
+    // at the gather hits, so that E is differentiable).
+    std::vector<GatherRecord> records(const std::vector<float>& xy, HostPool& pool) const;
+
+    int rays_per_point() const { return params_.rays_x * params_.rays_y; }
+    long long rays() const { return rays_; }
+    long long record_misses() const { return record_misses_; }
+    size_t irradiance_records() const { return records_.size(); }
+    size_t global_photons() const { return map_.size(); }
+    size_t memory_bytes() const { return map_.memory_bytes() + records_.memory_bytes(); }
+
+  private:
+    template <class Hit, class Kernel>
+    std::vector<Hit> launch(Kernel& kernel, size_t points, const cl::Buffer& in,
+                            const cl::Buffer* primaries) const;
+
+    ClContext& cl_;
+    const DeviceScene& device_;
+    std::vector<abi::Material> materials_;
+    EstimateSettings estimate_;
+    mutable cl::Kernel trace_, dual_;
+    abi::GatherParams params_{};
+    int record_stride_ = 4;
+    PhotonMap map_;
+    IrradianceRecords records_;
+    // This pass's counts (the rendering thread calls gather() and records()).
+    mutable long long rays_ = 0, record_misses_ = 0;
+};
+
+}  // namespace apm
