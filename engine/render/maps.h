@@ -1,5 +1,5 @@
 // The maps stage: the caustic map's kd-tree, and whatever the indirect estimate
-// builds from the global photons.
+// builds from the global photons (IndirectEstimate::prepare).
 #pragma once
 
 #include <memory>
@@ -12,12 +12,12 @@ namespace apm {
 struct PhotonMaps {
     PhotonMap caustic;
     EstimateSettings caustic_estimate;  // resolved (PhotonMap::resolve)
-    std::unique_ptr<IndirectEstimate> indirect;
     double seconds = 0;
 };
 
 // `caustic` and `global`: each map's density-estimate settings for this pass.
-PhotonMaps build_maps(const RenderPlan& plan, const PhotonTraceResult& photons,
-                      const EstimateSettings& caustic, const EstimateSettings& global);
+PhotonMaps build_maps(const PhotonTraceResult& photons, const EstimateSettings& caustic,
+                      const EstimateSettings& global, uint32_t seed,
+                      IndirectEstimate& indirect, HostPool& pool);
 
 }  // namespace apm

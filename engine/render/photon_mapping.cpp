@@ -25,6 +25,7 @@ PhotonMappingIntegrator::PhotonMappingIntegrator(const RenderContext& c)
       tracer_(c.cl, c.device, c.scene.lights, c.scene.caustic_targets,
               c.plan.kernel_options),
       eye_(c.cl, c.device, c.plan),
+      indirect_(make_indirect_estimate(c)),
       pool_(c.plan.threads) {}
 
 RenderResult PhotonMappingIntegrator::render_pass(const PassSpec& pass,
@@ -35,7 +36,7 @@ RenderResult PhotonMappingIntegrator::render_pass(const PassSpec& pass,
     EstimateSettings caustic = plan.estimate, global = plan.estimate;
     caustic.fixed_radius = pass.caustic_radius;
     global.fixed_radius = pass.global_radius;
-    PhotonMaps maps = build_maps(plan, photons, caustic, global);
+    PhotonMaps maps = build_maps(photons, caustic, global, pass.seed, *indirect_, pool_);
 
     RenderResult result;
     Frame& fr = result.frame;
@@ -43,8 +44,9 @@ RenderResult PhotonMappingIntegrator::render_pass(const PassSpec& pass,
     eye_.set_seed(pass.seed);
     EyePassResult eye =
         run_eye_pass(eye_, plan, ctx_.scene.materials, maps.caustic,
-                     maps.caustic_estimate, *maps.indirect, pool_, fr, progress);
+                     maps.caustic_estimate, *indirect_, pool_, fr, progress);
 
+    indirect_->write_layers(fr);
     const long long light_oversampled = light_decision_maps(plan, eye.counts, fr);
     photon_density(ctx_.scene.camera, photons.caustic, fr.photon_density);
     photon_density(ctx_.scene.camera, photons.global, fr.photon_density);
@@ -54,9 +56,8 @@ RenderResult PhotonMappingIntegrator::render_pass(const PassSpec& pass,
                      {"global", map_json(photons.global_stats)}};
     st["photons"]["global"]["emitted_power"] =
         vec_json(photons.global_stats.emitted_power);
-    st["photons"].update(maps.indirect->stats());
-    st["photons"]["map_bytes"] =
-        maps.caustic.memory_bytes() + maps.indirect->memory_bytes();
+    st["photons"].update(indirect_->stats());
+    st["photons"]["map_bytes"] = maps.caustic.memory_bytes() + indirect_->memory_bytes();
     st["pixels"] = {{"total", plan.width * plan.height},
                     {"light_oversampled", light_oversampled},
                     {"aa_supersampled", eye.aa_supersampled}};
@@ -69,8 +70,9 @@ RenderResult PhotonMappingIntegrator::render_pass(const PassSpec& pass,
                     // Of which: the eye and direct-light kernels; the rest is gathers.
                     {"eye_kernels", eye.kernel_seconds},
                     {"gathers", eye.seconds - eye.kernel_seconds}};
+    st.merge_patch(indirect_->pass_stats());
     result.caustic_radius = maps.caustic_estimate.fixed_radius;
-    result.global_radius = maps.indirect->settings().fixed_radius;
+    result.global_radius = indirect_->settings().fixed_radius;
     result.caustic_photons = std::move(photons.caustic);
     result.global_photons = std::move(photons.global);
     return result;

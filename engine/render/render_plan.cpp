@@ -18,6 +18,11 @@ const char* to_string(IntegratorKind k) {
     return "?";
 }
 
+namespace {
+// The side of a stratified grid of n samples (n a perfect square: the scene checks it).
+int square_side(int n) { return static_cast<int>(std::lround(std::sqrt(n))); }
+}  // namespace
+
 RenderPlan make_plan(const Scene& scene, int threads) {
     RenderPlan p;
     p.mode = scene.mode;
@@ -52,8 +57,7 @@ RenderPlan make_plan(const Scene& scene, int threads) {
     eye.adaptive_light = adaptive && scene.adaptive.light;
     eye.aa_midpoints = scene.adaptive.aa_midpoints;
     eye.aa_n = scene.sampling.aa;
-    const int side =
-        static_cast<int>(std::lround(std::sqrt(scene.sampling.light_samples)));
+    const int side = square_side(scene.sampling.light_samples);
     eye.light_samples_x = side;
     eye.light_samples_y = scene.sampling.light_samples / side;
     eye.max_specular_depth = scene.sampling.max_specular_depth;
@@ -96,6 +100,10 @@ RenderPlan make_plan(const Scene& scene, int threads) {
     p.estimate = {scene.photons.k, scene.photons.max_radius, scene.photons.filter,
                   scene.photons.cone_k};
     p.progressive = scene.progressive;
+    const int rays = scene.final_gather.rays;
+    const GatherSettings& fg = scene.final_gather;
+    p.final_gather = {square_side(rays), rays / square_side(rays), fg.record_stride,
+                      fg.cache,          fg.cache_spacing,         fg.cache_threshold};
     return p;
 }
 
@@ -107,6 +115,8 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(EyeSettings, adaptive_aa, adaptive_light, aa_
                                    aa_n, light_samples_x, light_samples_y,
                                    max_specular_depth, min_throughput,
                                    highlight_threshold, seed)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(FinalGatherSettings, rays_x, rays_y, record_stride,
+                                   cache, cache_spacing, cache_threshold)
 void to_json(nlohmann::json& j, const EstimateSettings& e) {
     j = {{"k", e.k},
          {"max_radius", e.max_radius},
@@ -129,7 +139,8 @@ nlohmann::json RenderPlan::to_json() const {
             {"eye", eye},
             {"estimate", estimate},
             {"path", path},
-            {"progressive", progressive}};
+            {"progressive", progressive},
+            {"final_gather", final_gather}};
 }
 
 }  // namespace apm

@@ -38,6 +38,18 @@ struct PathSettings {
     int rr_depth = 3;    // vertices before Russian roulette starts
 };
 
+// indirect: final_gather (docs/METHOD.md §9): rays_x * rays_y stratified cosine rays per
+// shading point, reading irradiance precomputed at every record_stride-th global photon.
+// With cache: the irradiance cache of docs/METHOD.md §9 (records every cache_spacing
+// pixels, split where predictions disagree by more than cache_threshold).
+struct FinalGatherSettings {
+    int rays_x = 8, rays_y = 8;
+    int record_stride = 4;
+    bool cache = false;
+    int cache_spacing = 8;
+    float cache_threshold = 0.1f;
+};
+
 struct RenderPlan {
     Mode mode = Mode::Adaptive;
     IntegratorKind integrator = IntegratorKind::PhotonMapping;
@@ -52,6 +64,7 @@ struct RenderPlan {
     EstimateSettings estimate;        // photon-map density estimates
     PathSettings path;                // reference mode's path tracer
     ProgressiveSettings progressive;  // the passes (one, unless progressive)
+    FinalGatherSettings final_gather;
     // One line per --set budget this plan ignores, naming the key it uses.
     std::vector<std::string> warnings;
 

@@ -93,8 +93,9 @@ struct CameraSpec {
 // Reference: the unbiased path tracer (engine/render/reference.h), the ground truth.
 enum class Mode { Adaptive, Conventional, Reference };
 // How the photon-mapping integrator estimates indirect light at a shading point:
-// Direct reads the global photon map's density estimate there (the paper's choice).
-enum class IndirectEstimator { Direct };
+// Direct reads the global photon map's density estimate there (the paper's choice);
+// FinalGather traces gather rays to precomputed irradiance (docs/METHOD.md §9).
+enum class IndirectEstimator { Direct, FinalGather };
 enum class PhotonFilter { None, Cone };
 
 struct PhotonSettings {
@@ -148,6 +149,16 @@ struct ProgressiveSettings {
     float radius = 0;  // r_1 of both maps; 0 = each map's mean k-nearest radius, pass 1
 };
 
+// indirect: final_gather (docs/METHOD.md §9).
+struct GatherSettings {
+    int rays = 64;          // stratified cosine rays per shading point (a perfect square)
+    int record_stride = 4;  // irradiance precomputed at every n-th global photon
+    bool cache = false;     // the irradiance cache placed by the dual numbers
+    int cache_spacing = 8;  // its coarse record grid, pixels
+    float cache_threshold = 0.1f;  // a cell is split where its corner predictions
+                                   // disagree by more than this fraction of E
+};
+
 struct OutputSettings {
     float exposure = 0;  // PNG preview: multiply by 2^exposure before tone mapping
 };
@@ -167,6 +178,7 @@ struct Scene {
     SamplingSettings sampling;
     AdaptiveSettings adaptive;
     ProgressiveSettings progressive;
+    GatherSettings final_gather;
     OutputSettings output;
     Mode mode = Mode::Adaptive;
     IndirectEstimator indirect = IndirectEstimator::Direct;

@@ -58,7 +58,9 @@ struct Named {
 constexpr Named<Mode> kModes[] = {{"adaptive", Mode::Adaptive},
                                   {"conventional", Mode::Conventional},
                                   {"reference", Mode::Reference}};
-constexpr Named<IndirectEstimator> kIndirect[] = {{"direct", IndirectEstimator::Direct}};
+constexpr Named<IndirectEstimator> kIndirect[] = {
+    {"direct", IndirectEstimator::Direct},
+    {"final_gather", IndirectEstimator::FinalGather}};
 constexpr Named<PhotonFilter> kFilters[] = {{"cone", PhotonFilter::Cone},
                                             {"none", PhotonFilter::None}};
 constexpr Named<MaterialType> kMaterialTypes[] = {
@@ -232,6 +234,19 @@ const Fields<ProgressiveSettings> kProgressiveFields = {
     {.key = "alpha", .member = &ProgressiveSettings::alpha, .rule = kOpenUnit},
     // 0: each map's mean k-nearest radius in pass 1.
     {.key = "radius", .member = &ProgressiveSettings::radius, .rule = kLengthOrZero},
+};
+const Fields<GatherSettings> kGatherFields = {
+    {.key = "rays", .member = &GatherSettings::rays, .rule = kPerfectSquare},
+    {.key = "cache", .member = &GatherSettings::cache},
+    {.key = "record_stride",
+     .member = &GatherSettings::record_stride,
+     .rule = kAtLeastOne},
+    {.key = "cache_spacing",
+     .member = &GatherSettings::cache_spacing,
+     .rule = kAtLeastOne},
+    {.key = "cache_threshold",
+     .member = &GatherSettings::cache_threshold,
+     .rule = kNonNegative},
 };
 const Fields<OutputSettings> kOutputFields = {
     {.key = "exposure", .member = &OutputSettings::exposure},
@@ -750,6 +765,7 @@ const std::vector<Loader::Section>& Loader::sections() {
         struct_section("sampling", kSamplingFields, &member<&Scene::sampling>),
         struct_section("adaptive", kAdaptiveFields, &member<&Scene::adaptive>),
         struct_section("progressive", kProgressiveFields, &member<&Scene::progressive>),
+        struct_section("final_gather", kGatherFields, &member<&Scene::final_gather>),
         struct_section("output", kOutputFields, &member<&Scene::output>),
         value_section(kRootFields[0]),
         value_section(kRootFields[1]),

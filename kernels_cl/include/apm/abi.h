@@ -234,6 +234,43 @@ typedef struct HitRecord {
     int pad;
 } HitRecord;
 
+// ---- Final gathering (indirect: final_gather; kernels_cl/final_gather.cl) ----
+typedef struct GatherParams {
+    int num_points;  // shading points in this launch
+    int rays_x;      // rays_x * rays_y stratified cosine rays per point
+    int rays_y;
+    int max_specular_depth;  // specular bounces a gather ray follows at most
+    uint seed;
+    int pad0, pad1, pad2;
+} GatherParams;
+
+// Where one gather ray ends: the diffuse or glossy point it reaches through any mirrors
+// and glass, with the throughput of those bounces. weight = 0: it adds nothing (a miss,
+// an emitter, or more than max_specular_depth bounces).
+typedef struct GatherHit {
+    Float3 position;
+    int material;
+    Float3 normal;  // facing the gather ray
+    int pad0;
+    Float3 weight;
+    int pad1;
+} GatherHit;
+
+// A cache record's gather ray (Gather_Records): a GatherHit's fields, with the
+// derivatives of the gather hit point with respect to the record's image-plane position.
+typedef struct GatherDualHit {
+    Float3 position;
+    int material;
+    Float3 normal;
+    int pad0;
+    Float3 weight;
+    int pad1;
+    Float3 dx_dpx;  // d position / d (image x), pixels
+    int pad2;
+    Float3 dx_dpy;  // d position / d (image y)
+    int pad3;
+} GatherDualHit;
+
 #if !APM_DEVICE_CODE
 }  // namespace apm::abi
 #endif
@@ -292,6 +329,12 @@ APM_ABI_LAYOUT(EyeParams, 64, first_pixel, 0, num_pixels, 4, aa_n, 8, max_hits, 
                44, aa_midpoints, 48, highlight_threshold, 52, pad0, 56, pad1, 60);
 APM_ABI_LAYOUT(HitRecord, 64, position, 0, material, 12, normal, 16, pixel, 28, weight,
                32, sample, 44, wo, 48, pad, 60);
+APM_ABI_LAYOUT(GatherParams, 32, num_points, 0, rays_x, 4, rays_y, 8, max_specular_depth,
+               12, seed, 16, pad0, 20, pad1, 24, pad2, 28);
+APM_ABI_LAYOUT(GatherHit, 48, position, 0, material, 12, normal, 16, pad0, 28, weight, 32,
+               pad1, 44);
+APM_ABI_LAYOUT(GatherDualHit, 80, position, 0, material, 12, normal, 16, pad0, 28, weight,
+               32, pad1, 44, dx_dpx, 48, pad2, 60, dx_dpy, 64, pad3, 76);
 APM_ABI_LAYOUT(PixelInspect, 624, points, 0, hops, 4, disagree, 8, refract_bits, 12, dx,
                16, dy, 48, centre, 80, predicted, 112, actual, 368);
 
