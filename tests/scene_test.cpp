@@ -123,6 +123,7 @@ TEST(SceneDefaults, SettingsJsonHoldsEveryEffectiveSetting) {
                      "highlight_threshold": 0.1},
         "final_gather": {"rays": 64, "record_stride": 4, "cache": false,
                          "cache_spacing": 8, "cache_threshold": 0.1},
+        "progressive": {"passes": 1, "time": 0, "alpha": 0.6666667, "radius": 0},
         "output": {"exposure": 0},
         "mode": "adaptive",
         "indirect": "direct",
