@@ -1,8 +1,20 @@
 #!/usr/bin/env bash
 # Installs whatever is missing (Debian 12 packages, the project venv) and builds
 # apm-engine in Release into build/. Idempotent: a second run only rebuilds what changed.
+# --bench also installs what the benchmarks alone need (tests/bench/): Mitsuba 3, which
+# runs on Debian's LLVM 19 (DRJIT_LIBLLVM_PATH, set by the benchmark scripts).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+bench=0
+for arg in "$@"; do
+    case "$arg" in
+    --bench) bench=1 ;;
+    *)
+        echo "setup: unknown option $arg (expected --bench)" >&2
+        exit 2
+        ;;
+    esac
+done
 
 packages=(
     build-essential cmake pkg-config python3 python3-venv python3-dev
@@ -12,6 +24,7 @@ packages=(
     libcli11-dev nlohmann-json3-dev libfmt-dev libtinyobjloader-dev clang-format
     libspdlog-dev libtbb-dev clang
 )
+((bench)) && packages+=(libllvm19)
 missing=()
 for p in "${packages[@]}"; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" ||
@@ -30,6 +43,11 @@ if [ ! -x .venv/bin/python ] ||
     echo "setup: creating .venv" >&2
     python3 -m venv .venv
     .venv/bin/pip install -q --disable-pip-version-check -r python/requirements.txt
+fi
+
+if ((bench)) && ! .venv/bin/python -c "import mitsuba" 2>/dev/null; then
+    echo "setup: installing the benchmark packages" >&2
+    .venv/bin/pip install -q --disable-pip-version-check -r python/requirements-bench.txt
 fi
 
 # Make python/apm importable from the venv (python -m apm.table1, the tests).

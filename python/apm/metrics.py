@@ -14,6 +14,12 @@ import numpy as np
 
 def read_rgb(path: str | Path) -> np.ndarray:
     """The beauty R, G, B channels of an image as float64 HxWx3 (EXR or PNG)."""
+    return read_layer(path, "")
+
+
+def read_layer(path: str | Path, layer: str) -> np.ndarray:
+    """The LAYER.R, LAYER.G, LAYER.B channels of an EXR as float64 HxWx3 (docs/OUTPUTS.md);
+    the empty layer is the beauty R, G, B."""
     import OpenImageIO as oiio
 
     inp = oiio.ImageInput.open(str(path))
@@ -26,10 +32,11 @@ def read_rgb(path: str | Path) -> np.ndarray:
         raise OSError(f"cannot read {path}")
     pixels = np.asarray(pixels, np.float64).reshape(spec.height, spec.width, spec.nchannels)
     names = list(spec.channelnames)
+    wanted = [f"{layer}.{c}" if layer else c for c in ("R", "G", "B")]
     try:
-        idx = [names.index(c) for c in ("R", "G", "B")]
+        idx = [names.index(c) for c in wanted]
     except ValueError:
-        raise OSError(f"{path}: no R, G, B channels") from None
+        raise OSError(f"{path}: no {', '.join(wanted)} channels") from None
     return pixels[..., idx]
 
 

@@ -1,11 +1,14 @@
 """Reproduce the paper's Table 1: ``.venv/bin/python -m apm.table1``.
 
 Renders each scene in the five configurations of the paper's table (conventional;
-AD in photon tracing only; AD for the area light only; both; AD everywhere), a second
-conventional render with another seed (the noise floor), and a high-quality reference
-(conventional with 4x the photons, 4x the pixel sub-samples and 4x the light samples,
-cached on disk and reused), then writes a Markdown report: the paper's rows next to
-the measured ones, stage times, image metrics and thumbnails.
+AD in photon tracing only; AD for the area light only; both; AD everywhere), all with the
+paper's ``indirect: direct`` estimate, plus the rows beyond the paper (EXTRA_CONFIGS), a
+second conventional render with another seed (the noise floor), and an unbiased
+reference: the engine's path tracer (``--mode reference``, docs/METHOD.md), cached on disk
+by a hash of the engine's version, the scene and its settings. Then it writes a Markdown
+report: the paper's rows next to the measured ones, stage times, image metrics against
+the reference (with the reference's own noise floor, from its variance layer) and
+thumbnails.
 
 Run from the repository root after ``bash scripts/setup.sh``. The report goes to
 ``out/table1/TABLE1.md`` (``--out``, ``--doc``); ``--doc docs/TABLE1.md`` regenerates the
@@ -40,6 +43,9 @@ CONFIGS = [
      ["--mode", "adaptive", "--set", "adaptive.aa=false"]),
     ("ad_all", "AD everywhere", "Fig. 8", ["--mode", "adaptive"]),
 ]
+# The paper's columns keep its estimate of indirect light whatever the scene's default.
+PAPER_INDIRECT = ["--set", "indirect=direct"]
+CONFIGS = [(k, label, fig, args + PAPER_INDIRECT) for k, label, fig, args in CONFIGS]
 
 # The paper's Table 1 (Namae & Makino, 2002; Cornell box, 300 x 450, Pentium 4 2.0 GHz).
 PAPER = {
@@ -83,25 +89,23 @@ def render(engine: Path, scene: str, out: Path, args: list[str], sets: list[str]
     return Run(out.stem, out, stats, metrics.read_rgb(out))
 
 
-def reference_args(scene: str, sets: list[str], scale: int) -> list[str]:
-    """Conventional with `scale` x the photons, sub-samples and light samples."""
-    from math import isqrt
+def reference_args(spp: int) -> list[str]:
+    """The unbiased path tracer at `spp` samples per pixel, its own seed."""
+    return ["--mode", "reference", "--seed", "1000", "--set", f"sampling.spp={spp}"]
 
-    probe = subprocess.run(
-        [str(ENGINE), "info", scene] + sum((["--set", s] for s in sets), []),
-        capture_output=True, text=True)
-    if probe.returncode != 0:
-        sys.exit(f"error: {probe.stderr.strip()}")
-    text = probe.stdout
-    # The settings object, whatever `info` prints after it (the plan).
-    settings = json.JSONDecoder().raw_decode(text[text.index("settings   ") + 11 :].lstrip())[0]
-    p, s = settings["photons"], settings["sampling"]
-    aa = max(1, round(s["aa"] * scale ** 0.5))
-    m_side = max(1, round(isqrt(s["light_samples"]) * scale ** 0.5))
-    return ["--mode", "conventional", "--seed", "1000",
-            "--set", f"photons.global={p['global'] * scale}",
-            "--set", f"photons.caustic={p['caustic'] * scale}",
-            "--set", f"sampling.aa={aa}", "--set", f"sampling.light_samples={m_side * m_side}"]
+
+def reference_key(scene: str, sets: list[str], ref_args: list[str]) -> str:
+    """The reference's cache key: the engine's version, the scene and every setting."""
+    version = subprocess.run([str(ENGINE), "--version"], capture_output=True, text=True).stdout
+    text = "\0".join([version, Path(scene).read_text(), json.dumps(sets + ref_args)])
+    return hashlib.sha256(text.encode()).hexdigest()[:12]
+
+
+def reference_noise(ref: Run) -> float:
+    """The relMSE the reference's own noise contributes: mean(var / (r^2 + 0.01)) over its
+    variance layer (the variance of each pixel's mean)."""
+    var = metrics.read_layer(ref.exr, "variance")
+    return float(np.mean(var / (ref.image ** 2 + 0.01)))
 
 
 def thumbnail(src: Path, dst: Path, width: int) -> None:
@@ -188,9 +192,10 @@ def scene_report(scene: str, runs: dict[str, Run], noise: Run, ref: Run, ref_arg
     # ---- Image quality ----
     floor_flip = metrics.mean_flip(noise.image, conv.image)[0]
     floor_rel = metrics.relative_mse(noise.image, conv.image)
-    lines += ["Image quality. Reference: " + " ".join(ref_args) + " (cached). "
-              "Relative MSE is mean((x − r)² / (r² + 0.01)); FLIP is NVIDIA's HDR-FLIP "
-              "(flip-evaluator).", "",
+    lines += ["Image quality. Reference: the unbiased path tracer, " + " ".join(ref_args)
+              + f" (cached); its own noise adds about {reference_noise(ref):.5f} to every "
+              "relMSE below. Relative MSE is mean((x − r)² / (r² + 0.01)); FLIP is NVIDIA's "
+              "HDR-FLIP (flip-evaluator).", "",
               "| configuration | relMSE vs reference | RMSE vs reference | mean FLIP vs reference "
               "| mean FLIP vs conventional | relMSE vs conventional |",
               "|---|---|---|---|---|---|"]
@@ -257,7 +262,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--doc", help="the report to write (default OUT/TABLE1.md; "
                                       "docs/TABLE1.md is the committed one)")
     parser.add_argument("--engine", help="apm-engine binary (default build/engine/apm-engine)")
-    parser.add_argument("--reference-scale", type=int, default=4)
+    parser.add_argument("--reference-spp", type=int, default=1024,
+                        help="samples per pixel of the path-traced reference (default 1024)")
     parser.add_argument("--fresh-reference", action="store_true",
                         help="re-render the reference even if cached")
     args = parser.parse_args(argv)
@@ -280,9 +286,8 @@ def main(argv: list[str] | None = None) -> int:
     for scene in scenes:
         name = Path(scene).stem
         print(f"table1: {scene}", file=sys.stderr)
-        ref_args = reference_args(scene, args.set, args.reference_scale)
-        key = hashlib.sha256((Path(scene).read_text() + json.dumps(args.set + ref_args))
-                             .encode()).hexdigest()[:12]
+        ref_args = reference_args(args.reference_spp)
+        key = reference_key(scene, args.set, ref_args)
         ref_exr = out / f"{name}_reference_{key}.exr"
         if args.fresh_reference or not (ref_exr.is_file() and ref_exr.with_suffix(".png").is_file()):
             print("table1:   reference (cached afterwards)", file=sys.stderr)
