@@ -120,15 +120,15 @@ TEST(Layers, SelectionByGroupOrList) {
     using V = std::vector<std::string>;
     EXPECT_EQ(select_layers("all"), all_layers());
     EXPECT_EQ(names_of(select_layers("beauty")), V{"beauty"});
-    EXPECT_EQ(
-        names_of(select_layers("refine")),
-        (V{"beauty", "refine.aa", "refine.shade", "refine.shadow", "refine.highlight"}));
+    EXPECT_EQ(names_of(select_layers("refine")),
+              (V{"beauty", "refine.aa", "refine.shade", "refine.shadow",
+                 "refine.highlight", "refine.indirect"}));
     // A list comes back in the table's order, without repeats.
     EXPECT_EQ(names_of(select_layers("refine.aa,caustic,refine.aa")),
               (V{"caustic", "refine.aa"}));
     EXPECT_EQ(names_of(select_layers("photons.density,refine")),
               (V{"beauty", "refine.aa", "refine.shade", "refine.shadow",
-                 "refine.highlight", "photons.density"}));
+                 "refine.highlight", "refine.indirect", "photons.density"}));
     EXPECT_EQ(exr_channel_names(select_layers("refine.aa,caustic")),
               (V{"caustic.R", "caustic.G", "caustic.B", "refine.aa"}));
     for (const char* bad : {"", "beauty,", "Beauty", "refine.", "R", "all,bogus"}) {
@@ -140,7 +140,8 @@ TEST(Layers, SelectionByGroupOrList) {
             EXPECT_EQ(msg.rfind("unknown layer '", 0), 0u) << msg;
             EXPECT_NE(
                 msg.find("beauty, direct, caustic, indirect, refine.aa, refine.shade, "
-                         "refine.shadow, refine.highlight, photons.density, variance"),
+                         "refine.shadow, refine.highlight, refine.indirect, "
+                         "photons.density, variance"),
                 std::string::npos)
                 << msg;
         }
@@ -177,6 +178,7 @@ TEST(WriteExr, RoundTripChannelsBitExact) {
                                            "refine.shade",
                                            "refine.shadow",
                                            "refine.highlight",
+                                           "refine.indirect",
                                            "photons.density",
                                            "variance.R",
                                            "variance.G",
@@ -201,6 +203,7 @@ TEST(WriteExr, RoundTripChannelsBitExact) {
                                                  "photons.density",
                                                  "refine.aa",
                                                  "refine.highlight",
+                                                 "refine.indirect",
                                                  "refine.shade",
                                                  "refine.shadow",
                                                  "variance.R",
@@ -232,6 +235,7 @@ TEST(WriteExr, RoundTripChannelsBitExact) {
         if (name == "refine.shade") return f.refine_shade[i];
         if (name == "refine.shadow") return f.refine_shadow[i];
         if (name == "refine.highlight") return f.refine_highlight[i];
+        if (name == "refine.indirect") return f.refine_indirect[i];
         if (name == "photons.density") return f.photon_density[i];
         ADD_FAILURE() << "unexpected channel " << name;
         return 0;

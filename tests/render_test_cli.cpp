@@ -364,7 +364,7 @@ TEST(CliOutputs, LayersChooseTheExrChannels) {
     const apm::test::FloatImage all = read_exr(d.file("all.exr"));
     const apm::test::FloatImage beauty = read_exr(d.file("beauty.exr"));
     const apm::test::FloatImage two = read_exr(d.file("two.exr"));
-    EXPECT_EQ(all.channels.size(), 20u);
+    EXPECT_EQ(all.channels.size(), 21u);
     EXPECT_EQ(beauty.channels, (Names{"R", "G", "B"}));
     EXPECT_EQ(two.channels, (Names{"caustic.R", "caustic.G", "caustic.B", "refine.aa"}));
     // The same render: the chosen channels hold the full file's values.

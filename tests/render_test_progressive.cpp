@@ -3,13 +3,21 @@
 // after the pass that crosses it.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
+#include <csignal>
+#include <filesystem>
+#include <nlohmann/json.hpp>
 #include <set>
+#include <thread>
 
 #include "engine/cl/device_scene.h"
+#include "engine/output/output_set.h"
 #include "engine/render/compile.h"
 #include "engine/render/progressive.h"
 #include "engine/render/renderer.h"
+#include "tests/support/files.h"
+#include "tests/support/run.h"
 
 namespace apm {
 namespace {
@@ -123,3 +131,38 @@ TEST(Progressive, CallbackSeesEveryPassAndCanStop) {
 
 }  // namespace
 }  // namespace apm
+
+// SIGINT during pass 3 drops that pass and writes the mean of passes 1 and 2 as a whole
+// output set, with exit code 130 (docs/OUTPUTS.md, "Progressive renders").
+TEST(ProgressiveCli, SigintDuringPassThreeWritesTheMeanOfTwo) {
+    apm::test::TempDir dir("progressive_sigint");
+    const std::string exr = dir.file("x.exr"), stats = dir.file("x.stats.json");
+    // About a second per pass, so that pass 3 is still running when the signal comes.
+    apm::test::Background render(apm::test::engine_command(
+        "render scenes/cornell.yaml --set image.width=90 --set image.height=135 "
+        "--set adaptive.global=200000 --passes 20 --checkpoint-every 1 --quiet -o '" +
+        exr + "'"));
+    int seen = 0;
+    for (int i = 0; i < 6000 && seen < 2; ++i) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        const std::string text = apm::test::read_file(stats);
+        if (text.empty()) continue;
+        auto s = nlohmann::json::parse(text, nullptr, false);
+        if (!s.is_discarded()) seen = s["progressive"]["passes"].get<int>();
+    }
+    ASSERT_EQ(seen, 2) << "the render never checkpointed its second pass";
+    render.signal(SIGINT);
+    auto r = render.wait();
+    EXPECT_EQ(r.code, 130) << r.err;
+    EXPECT_NE(r.err.find("interrupted: wrote the mean of the 2 complete passes"),
+              std::string::npos)
+        << r.err;
+    auto s = nlohmann::json::parse(apm::test::read_file(stats));
+    EXPECT_EQ(s["progressive"]["passes"], 2);
+    EXPECT_EQ(s["progressive"]["stopped_by"], "interrupted");
+    EXPECT_TRUE(
+        apm::mismatched_outputs(s, stats).empty());  // the EXR is the one it describes
+    for (const auto& e : std::filesystem::directory_iterator(dir.path()))
+        EXPECT_EQ(e.path().filename().string().find(".apm-tmp."), std::string::npos)
+            << e.path();
+}

@@ -45,7 +45,7 @@ TEST(ResourcePlan, FrameIsChannelsTimesFourBytesTimesPixels) {
         estimate(cornell({{"image.width", "4000"}, {"image.height", "3000"}}));
     int channels = 0;
     for (const auto& l : apm::kFrameLayers) channels += l.channels;
-    EXPECT_EQ(channels, 20);  // 5 RGB layers (variance included) and 5 single ones
+    EXPECT_EQ(channels, 21);  // 5 RGB layers (variance included) and 6 single ones
     EXPECT_DOUBLE_EQ(item(e, "frame").bytes, double(channels) * 4 * 4000 * 3000);
     EXPECT_GE(e.bytes, 2 * item(e, "frame").bytes);  // the EXR's buffer beside it
     EXPECT_EQ(e.peak_phase, "output");

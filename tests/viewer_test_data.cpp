@@ -217,7 +217,7 @@ TEST(ViewerData, InspectorReportsValuesAndRefinementOfAPixel) {
 
     PixelInspection p = inspect_pixel(d, 1, 1);  // AA, shadow and highlight (0.5)
     ASSERT_TRUE(p.inside);
-    ASSERT_EQ(p.channels.size(), 20u);
+    ASSERT_EQ(p.channels.size(), 21u);
     EXPECT_EQ(p.value("R"), syn::layer_value(0, 0, 1, 1));
     EXPECT_EQ(p.value("direct.G"), syn::layer_value(1, 1, 1, 1));
     EXPECT_EQ(p.value("caustic.B"), syn::layer_value(2, 2, 1, 1));

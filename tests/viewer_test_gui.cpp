@@ -201,7 +201,7 @@ TEST_F(ViewerEngine, InspectReportsTheEXRsChannels) {
                           "," + std::to_string(y));
     ASSERT_EQ(r.code, 0) << r.err;
     nlohmann::json j = nlohmann::json::parse(r.out);
-    ASSERT_EQ(img.channels.size(), 20u);
+    ASSERT_EQ(img.channels.size(), 21u);
     for (int c = 0; c < 20; ++c) {
         const std::string& name = img.channels[c];
         float want = img.at(x, y, c);

@@ -13,10 +13,8 @@ struct Frame {
     std::vector<float> variance;  // reference mode: the variance of each pixel's mean
     // One value per pixel.
     std::vector<float> refine_aa, refine_shade, refine_shadow, refine_highlight;
+    std::vector<float> refine_indirect;  // 1 where the irradiance cache placed a record
     std::vector<float> photon_density;
-    // 1 where the irradiance cache placed a record (final_gather.cache); not yet an EXR
-    // layer, so Frame::resize leaves it to the indirect estimate.
-    std::vector<float> refine_indirect;
 
     void resize(int w, int h);  // allocates every layer, zero-filled
     // This frame, the mean of n - 1 passes, becomes the mean of n with `pass` (every

@@ -19,7 +19,7 @@ struct FrameLayer {
 };
 
 // In the EXR's channel order (the spec's; OpenEXR itself stores them sorted by name).
-inline constexpr std::array<FrameLayer, 10> kFrameLayers = {{
+inline constexpr std::array<FrameLayer, 11> kFrameLayers = {{
     {"beauty", "", 3, &Frame::beauty, "the final image"},
     {"direct", "direct.", 3, &Frame::direct, "direct illumination from the lights"},
     {"caustic", "caustic.", 3, &Frame::caustic, "caustics (caustic photon map)"},
@@ -34,6 +34,8 @@ inline constexpr std::array<FrameLayer, 10> kFrameLayers = {{
      "the same for the cast-shadow prediction (penumbrae)"},
     {"refine.highlight", "refine.highlight", 1, &Frame::refine_highlight,
      "the same for the highlight prediction"},
+    {"refine.indirect", "refine.indirect", 1, &Frame::refine_indirect,
+     "1 where the irradiance cache placed a record (final_gather.cache); else 0"},
     {"photons.density", "photons.density", 1, &Frame::photon_density,
      "stored photons projected into each pixel, ignoring occlusion"},
     {"variance", "variance.", 3, &Frame::variance,

@@ -17,6 +17,11 @@ const std::vector<OverlayInfo>& overlays() {
         {O::Shade, "shade", "Light: shade", L::RefineShade, {1.0f, 0.9f, 0.0f}},
         {O::Shadow, "shadow", "Light: shadow", L::RefineShadow, {0.0f, 0.75f, 1.0f}},
         {O::Highlight, "highlight", "Light: highlight", L::RefineHighlight, {1, 0.5f, 0}},
+        {O::Indirect,
+         "indirect",
+         "Irradiance cache records",
+         L::RefineIndirect,
+         {0.6f, 0.3f, 1.0f}},
         {O::Photons, "photons", "Edge photons", std::nullopt, {0.35f, 0.7f, 1.0f}},
     };
     return all;

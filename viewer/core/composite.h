@@ -24,8 +24,8 @@ enum class ToneMap {
 };
 
 // Blend order, bottom to top.
-enum class Overlay { Density, AA, Shade, Shadow, Highlight, Photons };
-inline constexpr int kOverlayCount = 6;
+enum class Overlay { Density, AA, Shade, Shadow, Highlight, Indirect, Photons };
+inline constexpr int kOverlayCount = 7;
 
 struct OverlayInfo {
     Overlay id;

@@ -30,6 +30,7 @@ static_assert(kFrameLayers.size() == static_cast<size_t>(Layer::Variance) + 1 &&
                   names(Layer::RefineShade, "refine.shade") &&
                   names(Layer::RefineShadow, "refine.shadow") &&
                   names(Layer::RefineHighlight, "refine.highlight") &&
+                  names(Layer::RefineIndirect, "refine.indirect") &&
                   names(Layer::PhotonDensity, "photons.density") &&
                   names(Layer::Variance, "variance"),
               "Layer's enumerators are kFrameLayers' rows in order");

@@ -34,6 +34,7 @@ enum class Layer {  // kFrameLayers' rows, in order
     RefineShade,
     RefineShadow,
     RefineHighlight,
+    RefineIndirect,
     PhotonDensity,
     Variance,
 };
