@@ -308,6 +308,22 @@ int cmd_info(const CommonArgs& a, bool devices) {
     return 0;
 }
 
+// A CLI11 check from an engine function that throws std::invalid_argument with the
+// message for a bad value (the engine's own validation, so the messages are its).
+template <class Check>
+CLI::Validator checked_by(Check check, const char* name) {
+    return CLI::Validator(
+        [check](std::string& value) {
+            try {
+                check(value);
+                return std::string();
+            } catch (const std::invalid_argument& e) {
+                return std::string(e.what());
+            }
+        },
+        name);
+}
+
 // The largest --threads accepted: PoCL's pthread scheduler aborts far above the core
 // counts of real machines.
 constexpr int kMaxThreads = 1024;
@@ -378,16 +394,8 @@ int main(int argc, char** argv) {
                          "info --devices lists them; default ${}, else the first "
                          "CPU device)",
                          apm::kDeviceEnv))
-            ->check(CLI::Validator(
-                [](std::string& spec) {
-                    try {
-                        apm::check_device_spec(spec);
-                        return std::string();
-                    } catch (const std::invalid_argument& e) {
-                        return std::string(e.what());
-                    }
-                },
-                "DEVICE"));
+            ->check(checked_by([](const std::string& v) { apm::check_device_spec(v); },
+                               "DEVICE"));
     };
     OutputArgs outputs;
     CLI::App* render = app.add_subcommand("render",
@@ -404,16 +412,7 @@ int main(int argc, char** argv) {
         ->add_option("--layers", outputs.layers,
                      "EXR layers: all | beauty | refine | a comma-separated list of "
                      "layer names (default all)")
-        ->check(CLI::Validator(
-            [](std::string& spec) {
-                try {
-                    apm::select_layers(spec);
-                    return std::string();
-                } catch (const std::invalid_argument& e) {
-                    return std::string(e.what());
-                }
-            },
-            "LIST"));
+        ->check(checked_by([](const std::string& v) { apm::select_layers(v); }, "LIST"));
     render->add_flag("--stats,!--no-stats", outputs.stats,
                      "Write OUT.stats.json beside the first image (default on)");
     ProgressiveArgs progressive;
