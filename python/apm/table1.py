@@ -46,6 +46,13 @@ CONFIGS = [
 # The paper's columns keep its estimate of indirect light whatever the scene's default.
 PAPER_INDIRECT = ["--set", "indirect=direct"]
 CONFIGS = [(k, label, fig, args + PAPER_INDIRECT) for k, label, fig, args in CONFIGS]
+# Beyond the paper: its adaptive method with the dual-number irradiance cache for
+# indirect light (docs/METHOD.md §9).
+EXTRA_CONFIGS = [
+    ("ad_all_cache", "AD everywhere + cache", "",
+     ["--mode", "adaptive", "--set", "indirect=final_gather", "--set", "final_gather.cache=true"]),
+]
+ALL_CONFIGS = CONFIGS + EXTRA_CONFIGS
 
 # The paper's Table 1 (Namae & Makino, 2002; Cornell box, 300 x 450, Pentium 4 2.0 GHz).
 PAPER = {
@@ -137,7 +144,7 @@ def scene_report(scene: str, runs: dict[str, Run], noise: Run, ref: Run, ref_arg
               f"device: {st['device']}.", ""]
 
     # ---- Table 1 rows ----
-    cols = [(k, label + (f" ({fig})" if fig else "")) for k, label, fig, _ in CONFIGS]
+    cols = [(k, label + (f" ({fig})" if fig else "")) for k, label, fig, _ in ALL_CONFIGS]
     header = "| row | " + " | ".join(
         f"{label} — paper | measured" if is_paper_scene else label for _, label in cols) + " |"
     ncol = 2 * len(cols) if is_paper_scene else len(cols)
@@ -168,7 +175,7 @@ def scene_report(scene: str, runs: dict[str, Run], noise: Run, ref: Run, ref_arg
     cells = []
     for k, _ in cols:
         if is_paper_scene:
-            cells.append(f"{p0 / PAPER[k]['time']:.1f}×")
+            cells.append(f"{p0 / PAPER[k]['time']:.1f}×" if k in PAPER else "–")
         cells.append(f"{t0 / runs[k].stats['time_s']['total']:.1f}×")
     lines.append("| speed-up over conventional | " + " | ".join(cells) + " |")
     lines += ["", "The paper counts as \"global photons stored\" what apm-engine keeps for "
@@ -224,7 +231,13 @@ def scene_report(scene: str, runs: dict[str, Run], noise: Run, ref: Run, ref_arg
               f"- mean FLIP of AD everywhere against conventional: {quality['ad_all'][1]:.4f}; "
               f"conventional seed-to-seed FLIP {floor_flip:.4f} (relMSE {floor_rel:.5f}): "
               f"gap **{flip_gap:+.4f}** (target ≤ +0.01: {'met' if flip_gap <= 0.01 else 'missed'}).",
-              ""]
+              ]
+    cache_gap = quality["ad_all_cache"][1] - floor_flip
+    lines += [f"- the extra row, AD everywhere + cache: FLIP against conventional "
+              f"{quality['ad_all_cache'][1]:.4f}, gap **{cache_gap:+.4f}** (target ≤ +0.01: "
+              f"{'met' if cache_gap <= 0.01 else 'missed'}); relMSE against the reference "
+              f"{quality['ad_all_cache'][0].relative_mse:.5f} (AD everywhere: "
+              f"{quality['ad_all'][0].relative_mse:.5f}).", ""]
 
     # ---- Thumbnails ----
     images.mkdir(parents=True, exist_ok=True)
@@ -296,7 +309,7 @@ def main(argv: list[str] | None = None) -> int:
             ref = Run("reference", ref_exr, json.loads(ref_exr.with_suffix(".stats.json").read_text()),
                       metrics.read_rgb(ref_exr))
         runs = {}
-        for k, _, _, extra in CONFIGS:
+        for k, _, _, extra in ALL_CONFIGS:
             print(f"table1:   {k}", file=sys.stderr)
             # PoCL compiles each kernel for its launch sizes on the first launch and
             # caches it on disk: an untimed first render keeps that out of the times.
