@@ -76,8 +76,8 @@ TEST(Reference, SphereFurnaceConvergesToTheWholeSeries) {
         const double expected = rho * intensity / (APM_PI * (1 - rho));
         RegionMean m = region_mean(r.frame, 0, 0, 24, 24);
         for (int c = 0; c < 3; ++c) {
-            // 3 sigma, plus 1e-4 for the rays' robust origin offsets off the walls (shadow
-            // rays are shorter by it: a relative 2 eps / R) and single precision.
+            // 3 sigma, plus 1e-4 for the rays' robust origin offsets off the walls
+            // (shadow rays are shorter by it: a relative 2 eps / R) and single precision.
             EXPECT_NEAR(m.mean[c], expected, 3 * m.sigma[c] + 1e-4 * expected)
                 << "rho " << rho << " channel " << c << " sigma " << m.sigma[c];
             EXPECT_LT(m.sigma[c], 0.01 * expected);  // the test resolves a 1% bias
