@@ -137,14 +137,16 @@ TEST(Progressive, CallbackSeesEveryPassAndCanStop) {
 TEST(ProgressiveCli, SigintDuringPassThreeWritesTheMeanOfTwo) {
     apm::test::TempDir dir("progressive_sigint");
     const std::string exr = dir.file("x.exr"), stats = dir.file("x.stats.json");
-    // About a second per pass, so that pass 3 is still running when the signal comes.
+    // Each pass takes far longer (0.3 s in Release, seconds under the sanitizers) than
+    // the few milliseconds between seeing pass 2's checkpoint and the signal, so the
+    // signal lands in pass 3.
     apm::test::Background render(apm::test::engine_command(
-        "render scenes/cornell.yaml --set image.width=90 --set image.height=135 "
-        "--set adaptive.global=200000 --passes 20 --checkpoint-every 1 --quiet -o '" +
+        "render scenes/cornell.yaml --set image.width=60 --set image.height=90 "
+        "--set adaptive.global=50000 --passes 20 --checkpoint-every 1 --quiet -o '" +
         exr + "'"));
     int seen = 0;
-    for (int i = 0; i < 6000 && seen < 2; ++i) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    for (int i = 0; i < 300000 && seen < 2; ++i) {  // at most 5 min (sanitizer builds)
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
         const std::string text = apm::test::read_file(stats);
         if (text.empty()) continue;
         auto s = nlohmann::json::parse(text, nullptr, false);

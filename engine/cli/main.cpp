@@ -208,7 +208,9 @@ int cmd_render(const CommonArgs& a, const OutputArgs& o, const ProgressiveArgs& 
     apm::PassCallback on_pass = [&](const apm::RenderResult& mean, int passes) {
         if (p.checkpoint_every > 0 && passes % p.checkpoint_every == 0) {
             bar.update(-1, "checkpoint");
-            writer.write(mean, true);
+            // Not interruptible: a signal now stops the next pass, and the mean of the
+            // passes so far is written after it (the checkpoint is short).
+            writer.write(mean, false);
         }
         return target &&
                apm::relative_mse(mean.frame.beauty, target->rgb) < p.target_relmse;

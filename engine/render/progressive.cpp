@@ -62,7 +62,9 @@ float pass_radius(float r1, int index, float alpha) {
 }
 
 RenderResult render_passes(Integrator& integrator, const RenderPlan& plan,
-                           const Progress& progress, const PassCallback& on_pass) {
+                           const Progress& progress, const PassCallback& on_pass,
+                           const nlohmann::json& render_stats,
+                           const abi::Camera& camera) {
     if (!plan.is_progressive()) return integrator.render_pass({1, plan.seed}, progress);
 
     const ProgressiveSettings& pg = plan.progressive;
@@ -135,6 +137,8 @@ RenderResult render_passes(Integrator& integrator, const RenderPlan& plan,
             {"pass_seconds", pass_s},
             {"pass_photons_stored", pass_photons},
             {"stopped_by", stopped_by}};
+        mean.stats.merge_patch(render_stats);
+        mean.camera = camera;
         if (on_pass && on_pass(mean, done)) {
             stopped_by = "callback";
             break;

@@ -28,8 +28,12 @@ using PassCallback = std::function<bool(const RenderResult& mean, int passes)>;
 // Renders the plan's passes with `integrator` (a one-pass plan: exactly render_pass of
 // pass 1) and returns their mean, with the stats of all of them: photons, rays and stage
 // times summed, and a "progressive" section (passes, radii, per-pass time and photons,
-// what stopped it).
+// what stopped it). `render_stats` and `camera` (the render's own: scene, device, plan,
+// settings) go into the mean before every on_pass, so that a checkpoint is as complete
+// as the final result.
 RenderResult render_passes(Integrator& integrator, const RenderPlan& plan,
-                           const Progress& progress, const PassCallback& on_pass = {});
+                           const Progress& progress, const PassCallback& on_pass = {},
+                           const nlohmann::json& render_stats = {},
+                           const abi::Camera& camera = {});
 
 }  // namespace apm

@@ -28,12 +28,15 @@ RenderResult render(const Scene& scene, const RenderPlan& plan, ClContext& cl,
     std::unique_ptr<Integrator> integrator = make_integrator({cl, cs, dev, plan});
     const double kernel_build = since(t);
 
-    RenderResult result = render_passes(*integrator, plan, progress, on_pass);
+    nlohmann::json render_stats;
+    add_render_stats(render_stats, scene, cs, plan, cl.info());
+    render_stats["time_s"]["bvh"] = cs.bvh_seconds;
+    render_stats["time_s"]["kernel_build"] = kernel_build;
+    RenderResult result =
+        render_passes(*integrator, plan, progress, on_pass, render_stats, cs.camera);
 
     result.camera = cs.camera;
-    add_render_stats(result.stats, scene, cs, plan, cl.info());
-    result.stats["time_s"]["bvh"] = cs.bvh_seconds;
-    result.stats["time_s"]["kernel_build"] = kernel_build;
+    result.stats.merge_patch(render_stats);
     result.stats["time_s"]["total"] = since(t_total);
     return result;
 }
