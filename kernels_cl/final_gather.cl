@@ -93,6 +93,9 @@ __kernel void Gather_Trace(__global const BvhNode* nodes, __global const Prim* p
 }
 
 // ---- The irradiance cache's records (docs/METHOD.md §9) ----
+// The random stream of every record's gather rays (no pixel has this index).
+#define APM_RECORD_STREAM 0xffffffffu
+
 // Onb_Build with derivatives: the gather frame follows the dual normal, so the gather
 // directions turn with it (the rotational gradient).
 APM_INLINE void DOnb_Build(DVec3 n, DVec3* t, DVec3* b) {
@@ -152,8 +155,10 @@ __kernel void Gather_Records(__global const BvhNode* nodes, __global const Prim*
             pr.pad = 0;
             primaries[i] = pr;
         }
-        Rng rng =
-            Rng_Init(params.seed, (uint)((int)py * camera->width + (int)px), (uint)k);
+        // Every record of a pass draws the same jitter for its ray k, so that the Monte
+        // Carlo error of neighbouring records is correlated: their difference, which the
+        // cache's placement compares, is the irradiance's change and not noise.
+        Rng rng = Rng_Init(params.seed, APM_RECORD_STREAM, (uint)k);
         float3 l = Gather_Local(params, k, &rng);
         DVec3 t, b;
         DOnb_Build(n, &t, &b);

@@ -181,7 +181,7 @@ mode: conventional
     FinalGather fg(ctx);
     fg.prepare(photons, plan.estimate, 7, pool);
 
-    const float h = 0.05f;  // pixels; the gather's random numbers stay those of the pixel
+    const float h = 0.01f;  // pixels; every record draws the same gather jitter
     std::vector<float> xy;
     const int px[] = {12, 30, 50}, py[] = {30, 38, 44};
     for (int y : py)
@@ -197,8 +197,8 @@ mode: conventional
     }
     std::vector<GatherRecord> r = fg.records(xy, pool);
     // A central difference also sees a gather ray crossing an edge (a visibility
-    // change, which no derivative has): most components agree within 10 %, a few do
-    // not (measured: 16 of 18).
+    // change, which no derivative has); h is small enough that few do (measured with
+    // the records' shared random stream: 18 of 18 agree).
     int agree = 0, total = 0;
     for (size_t i = 0; i < r.size(); i += 5) {
         ASSERT_TRUE(r[i].valid);

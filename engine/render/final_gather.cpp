@@ -13,6 +13,12 @@ namespace {
 constexpr size_t kRaysPerLaunch = size_t{1} << 18;
 
 Vec3 vec(const abi::Float3& v) { return Vec3(v.x, v.y, v.z); }
+
+// Ward's R_i from the sum of 1/distance over a point's gather rays; rays that escape
+// count as infinitely far.
+float harmonic_mean(size_t rays, float inverse_distances) {
+    return inverse_distances > 0 ? static_cast<float>(rays) / inverse_distances : 1e30f;
+}
 }  // namespace
 
 FinalGather::FinalGather(const RenderContext& c)
@@ -69,8 +75,10 @@ std::vector<Hit> FinalGather::launch(Kernel& kernel, size_t points, const cl::Bu
 }
 
 std::vector<Vec3> FinalGather::gather(const std::vector<abi::HitRecord>& points,
-                                      HostPool& pool) const {
+                                      HostPool& pool,
+                                      std::vector<float>* harmonic_distance) const {
     std::vector<Vec3> e(points.size());
+    if (harmonic_distance) harmonic_distance->assign(points.size(), 0.0f);
     const size_t per_point = rays_per_point();
     const size_t chunk = std::max<size_t>(1, kRaysPerLaunch / per_point);
     for (size_t first = 0; first < points.size(); first += chunk) {
@@ -83,9 +91,13 @@ std::vector<Vec3> FinalGather::gather(const std::vector<abi::HitRecord>& points,
         pool.ranges(static_cast<int>(count), [&](int b, int end) {
             for (int i = b; i < end; ++i) {
                 Vec3 sum(0.0f);
+                const Vec3 origin = vec(points[first + i].position);
+                float inverse_distances = 0;
                 for (size_t k = 0; k < per_point; ++k) {
                     const abi::GatherHit& g = hits[i * per_point + k];
                     if (g.material < 0) continue;
+                    inverse_distances +=
+                        1.0f / std::max(length(vec(g.position) - origin), 1e-6f);
                     // Where no record agrees (a corner, a thin object): the global map.
                     const Vec3 x = vec(g.position), n = vec(g.normal);
                     Vec3 irr;
@@ -96,6 +108,9 @@ std::vector<Vec3> FinalGather::gather(const std::vector<abi::HitRecord>& points,
                     sum = sum + vec(g.weight) * vec(materials_[g.material].color0) * irr;
                 }
                 e[first + i] = sum / static_cast<float>(per_point);
+                if (harmonic_distance)
+                    (*harmonic_distance)[first + i] =
+                        harmonic_mean(per_point, inverse_distances);
             }
         });
         for (int m : misses) record_misses_ += m;
@@ -124,11 +139,15 @@ std::vector<GatherRecord> FinalGather::records(const std::vector<float>& xy,
                 r.valid = prim[i].material >= 0;
                 if (!r.valid) continue;
                 r.material = prim[i].material;
+                r.position = vec(prim[i].position);
                 r.normal = vec(prim[i].normal);
                 Vec3 e(0.0f), dx(0.0f), dy(0.0f);
+                float inverse_distances = 0;  // rays that escape count as infinitely far
                 for (size_t k = 0; k < per_point; ++k) {
                     const abi::GatherDualHit& g = hits[i * per_point + k];
                     if (g.material < 0) continue;
+                    inverse_distances +=
+                        1.0f / std::max(length(vec(g.position) - r.position), 1e-6f);
                     Vec3 irr, grad[3];
                     if (!records_.smooth(vec(g.position), vec(g.normal), irr, grad))
                         continue;
@@ -144,6 +163,7 @@ std::vector<GatherRecord> FinalGather::records(const std::vector<float>& xy,
                 r.e = e * inv;
                 r.de_dpx = dx * inv;
                 r.de_dpy = dy * inv;
+                r.harmonic_distance = harmonic_mean(per_point, inverse_distances);
             }
         });
     }

@@ -16,8 +16,11 @@ namespace apm {
 struct GatherRecord {
     bool valid = false;
     int material = -1;
-    Vec3 normal;
+    Vec3 position, normal;
     Vec3 e, de_dpx, de_dpy;  // W/m^2 (RGB), per pixel
+    // The harmonic mean distance to the surfaces its gather rays hit (Ward's R_i):
+    // how far E can be reused from this record in the scene.
+    float harmonic_distance = 0;
 };
 
 class FinalGather {
@@ -30,9 +33,10 @@ class FinalGather {
     void prepare(const PhotonTraceResult& photons, const EstimateSettings& settings,
                  uint32_t seed, HostPool& pool);
     const EstimateSettings& estimate() const { return estimate_; }
-    // E at each point (nearest records at the gather hits).
-    std::vector<Vec3> gather(const std::vector<abi::HitRecord>& points,
-                             HostPool& pool) const;
+    // E at each point (nearest records at the gather hits); with `harmonic_distance`,
+    // also each point's harmonic mean distance to its gather hits (GatherRecord's).
+    std::vector<Vec3> gather(const std::vector<abi::HitRecord>& points, HostPool& pool,
+                             std::vector<float>* harmonic_distance = nullptr) const;
     // Records at image points xy (x0, y0, x1, y1, ..., pixels; the smooth record field
     // at the gather hits, so that E is differentiable).
     std::vector<GatherRecord> records(const std::vector<float>& xy, HostPool& pool) const;

@@ -4,6 +4,9 @@
 // of their corner records disagree or the corners see different surfaces, and the
 // other pixels interpolated from their cell's corners with the gradient terms.
 #include <algorithm>
+#include <array>
+#include <cmath>
+#include <set>
 
 #include "engine/render/final_gather.h"
 #include "engine/render/indirect.h"
@@ -15,6 +18,117 @@ namespace {
 // Corner records of a cell agree on the surface when they share a material and their
 // normals are this close.
 constexpr float kCacheNormalAgree = 0.95f;
+// Ward's accuracy a: a record serves points within a * R_i of it (R_i: the harmonic mean
+// distance of its gather hits), clamped to [kMinSpacing, kMaxSpacing] pixel footprints at
+// the record, as pbrt's irradiance cache does (Pharr & Humphreys, "Physically Based
+// Rendering", 2nd ed., 2010): corners keep a usable radius, open areas a bounded one.
+constexpr float kWardAccuracy = 0.1f;
+constexpr float kMinSpacing = 2.5f, kMaxSpacing = 15.0f;
+// ... and only points whose normal is within 10 degrees of the record's.
+constexpr float kCosMaxAngle = 0.98480775f;
+// Records weighed at most by one world-space lookup, nearest first.
+constexpr int kWardCandidates = 16;
+
+// The cache's records in the scene (Ward, Rubinstein & Clear 1988), for the shading
+// points the image-space interpolation does not cover: those seen through mirrors and
+// glass, and sub-samples on another surface than their pixel's record. E is the records'
+// average weighted by 1 - err, err = max(distance / radius, normal error), which is zero
+// where a record stops serving, so that the result has no seams. Where no record serves,
+// new ones are gathered (Ward's lazy placement, batched per tile).
+class WorldRecords {
+  public:
+    explicit WorldRecords(const abi::Camera& camera)
+        : origin_(camera.origin.x, camera.origin.y, camera.origin.z),
+          pixel_(2.0f * length(Vec3(camera.up.x, camera.up.y, camera.up.z)) /
+                 static_cast<float>(camera.height)) {}
+
+    void clear() {
+        photons_.clear();
+        radius_.clear();
+        material_.clear();
+        map_ = PhotonMap();
+    }
+    // A pixel's footprint at x, seen from the camera (along a specular path it is
+    // larger: records placed by it are denser than needed, never sparser).
+    float footprint(Vec3 x) const { return pixel_ * length(x - origin_); }
+
+    void add(const std::vector<GatherRecord>& recs) {
+        for (const GatherRecord& g : recs) {
+            if (!g.valid) continue;
+            abi::Photon p{};
+            p.position = {g.position.x, g.position.y, g.position.z};
+            p.normal_oct = encode_oct(g.normal);
+            p.power = {g.e.x, g.e.y, g.e.z};
+            photons_.push_back(p);
+            const float fp = footprint(g.position);
+            const float r =
+                std::clamp(kWardAccuracy * std::min(g.harmonic_distance, 1e30f),
+                           kMinSpacing * fp, kMaxSpacing * fp);
+            radius_.push_back(std::max(r, 1e-6f));
+            material_.push_back(g.material);
+            farthest_ = std::max(farthest_, radius_.back());
+        }
+        search_.k = kWardCandidates;
+        search_.max_radius = farthest_;
+        search_.filter = PhotonFilter::None;
+        search_.fixed_radius = 0;
+        map_ = PhotonMap(photons_);
+    }
+    size_t size() const { return photons_.size(); }
+    bool lookup(const abi::HitRecord& h, Vec3& e) const {
+        if (photons_.empty()) return false;
+        const Vec3 x(h.position.x, h.position.y, h.position.z);
+        const Vec3 n(h.normal.x, h.normal.y, h.normal.z);
+        Vec3 sum(0.0f);
+        float weights = 0;
+        for (const PhotonNeighbor& nb : map_.gather(x, n, search_)) {
+            if (material_[nb.index] != h.material) continue;
+            const abi::Photon& p = photons_[nb.index];
+            const float normal_error =
+                std::sqrt(std::max(0.0f, 1.0f - dot(n, decode_oct(p.normal_oct))) /
+                          (1.0f - kCosMaxAngle));
+            const float err =
+                std::max(std::sqrt(nb.dist2) / radius_[nb.index], normal_error);
+            if (!(err < 1.0f)) continue;
+            sum = sum + Vec3(p.power.x, p.power.y, p.power.z) * (1.0f - err);
+            weights += 1.0f - err;
+        }
+        if (!(weights > 0)) return false;
+        e = sum / weights;
+        return true;
+    }
+
+  private:
+    Vec3 origin_;
+    float pixel_;                       // a pixel's footprint per unit of distance
+    std::vector<abi::Photon> photons_;  // the records, in the kd-tree's point type
+    std::vector<float> radius_;
+    std::vector<int> material_;
+    float farthest_ = 0;
+    PhotonMap map_;
+    EstimateSettings search_;
+};
+
+// One new record per cell of a grid whose cell is the minimum record spacing at the
+// point, rounded to a power of two: a deterministic, cheap spacing of the points that
+// no record serves.
+std::vector<size_t> spaced_subset(const std::vector<abi::HitRecord>& points,
+                                  const WorldRecords& world) {
+    std::set<std::array<int64_t, 4>> taken;
+    std::vector<size_t> chosen;
+    for (size_t i = 0; i < points.size(); ++i) {
+        const Vec3 x(points[i].position.x, points[i].position.y, points[i].position.z);
+        const int level = static_cast<int>(
+            std::ceil(std::log2(std::max(kMinSpacing * world.footprint(x), 1e-6f))));
+        const float cell = std::ldexp(1.0f, level);
+        const std::array<int64_t, 4> key = {level,
+                                            static_cast<int64_t>(std::floor(x.x / cell)),
+                                            static_cast<int64_t>(std::floor(x.y / cell)),
+                                            static_cast<int64_t>(std::floor(x.z / cell))};
+        if (taken.insert(key).second) chosen.push_back(i);
+    }
+    return chosen;
+}
 
 struct Cell {
     int x0, y0, x1, y1;  // corner pixels, inclusive
@@ -26,13 +140,15 @@ class FinalGatherIndirect final : public IndirectEstimate {
         : gather_(c),
           settings_(c.plan.final_gather),
           width_(c.plan.width),
-          height_(c.plan.height) {}
+          height_(c.plan.height),
+          world_(c.scene.camera) {}
 
     void prepare(const PhotonTraceResult& photons, const EstimateSettings& settings,
                  uint32_t seed, HostPool& pool) override {
         gather_.prepare(photons, settings, seed, pool);
-        gathered_pixels_ = 0;
+        gathered_pixels_ = world_lookups_ = world_records_ = 0;
         cache_.clear();
+        world_.clear();
         record_pixels_.clear();
         if (settings_.cache) build_cache(pool);
     }
@@ -44,9 +160,9 @@ class FinalGatherIndirect final : public IndirectEstimate {
         out.resize(tr.hits.size());
         std::vector<abi::HitRecord> points;
         std::vector<size_t> slots;
+        std::vector<int> pixel_of;  // index into the tile's pixels, per point
         for (int i = 0; i < tr.num_pixels; ++i) {
             const Cached* c = cache_.empty() ? nullptr : &cache_[tr.first_pixel + i];
-            bool any = false;
             for_slots(tr, tr.sample_offset[i], tr.sample_offset[i + 1], [&](size_t slot) {
                 if (c && c->covers(tr.hits[slot])) {
                     out[slot] = c->e;
@@ -54,12 +170,26 @@ class FinalGatherIndirect final : public IndirectEstimate {
                 }
                 slots.push_back(slot);
                 points.push_back(tr.hits[slot]);
-                any = true;
+                pixel_of.push_back(i);
             });
-            gathered_pixels_ += any;
         }
-        const std::vector<Vec3> e = gather_.gather(points, pool);
-        for (size_t j = 0; j < slots.size(); ++j) out[slots[j]] = e[j];
+        if (settings_.cache && !points.empty()) place_world_records(points, pool);
+        // What the world records serve; the rest is gathered.
+        std::vector<abi::HitRecord> rest;
+        std::vector<size_t> rest_slots;
+        int last_pixel = -1;
+        for (size_t j = 0; j < points.size(); ++j) {
+            if (settings_.cache && world_.lookup(points[j], out[slots[j]])) {
+                ++world_lookups_;
+                continue;
+            }
+            rest.push_back(points[j]);
+            rest_slots.push_back(slots[j]);
+            gathered_pixels_ += pixel_of[j] != last_pixel;
+            last_pixel = pixel_of[j];
+        }
+        const std::vector<Vec3> e = gather_.gather(rest, pool);
+        for (size_t j = 0; j < rest.size(); ++j) out[rest_slots[j]] = e[j];
     }
 
     nlohmann::json stats() const override {
@@ -70,7 +200,11 @@ class FinalGatherIndirect final : public IndirectEstimate {
         nlohmann::json ind = {{"final_gather_rays", gather_.rays()},
                               {"irradiance_records", gather_.irradiance_records()},
                               {"record_misses", gather_.record_misses()}};
-        if (settings_.cache) ind["records"] = record_pixels_.size();
+        if (settings_.cache) {
+            ind["records"] = record_pixels_.size();
+            ind["world_records"] = world_records_;
+            ind["world_lookups"] = world_lookups_;
+        }
         return {{"indirect", ind}, {"pixels", {{"final_gathered", gathered_pixels_}}}};
     }
     void write_layers(Frame& frame) const override {
@@ -99,6 +233,40 @@ class FinalGatherIndirect final : public IndirectEstimate {
             const size_t sample = static_cast<size_t>(s);
             for (int h = 0; h < tr.hit_counts[sample]; ++h) f(sample * tr.max_hits + h);
         }
+    }
+
+    // Ward's lazy placement, batched: new records at a spaced subset of the points no
+    // record serves yet, so that the following lookups find them.
+    void place_world_records(const std::vector<abi::HitRecord>& points,
+                             HostPool& pool) const {
+        std::vector<abi::HitRecord> unserved;
+        Vec3 e;
+        for (const abi::HitRecord& p : points)
+            if (!world_.lookup(p, e)) unserved.push_back(p);
+        if (unserved.empty()) return;
+        std::vector<abi::HitRecord> sites;
+        for (size_t i : spaced_subset(unserved, world_)) sites.push_back(unserved[i]);
+        std::vector<float> distance;
+        const std::vector<Vec3> irr = gather_.gather(sites, pool, &distance);
+        std::vector<GatherRecord> recs(sites.size());
+        for (size_t i = 0; i < sites.size(); ++i) {
+            const abi::HitRecord& h = sites[i];
+            recs[i].valid = true;
+            recs[i].material = h.material;
+            recs[i].position = Vec3(h.position.x, h.position.y, h.position.z);
+            recs[i].normal = Vec3(h.normal.x, h.normal.y, h.normal.z);
+            recs[i].e = irr[i];
+            recs[i].harmonic_distance = distance[i];
+        }
+        world_records_ += static_cast<long long>(recs.size());
+        world_.add(recs);
+    }
+
+    // A cell whose corners all see a mirror, glass, a light or nothing holds no surface
+    // to interpolate: its pixels' shading points, further along, use the world records.
+    static bool none_valid(const std::vector<const GatherRecord*>& r) {
+        return std::none_of(r.begin(), r.end(),
+                            [](const GatherRecord* g) { return g->valid; });
     }
 
     bool cell_agrees(const Cell& c, const std::vector<const GatherRecord*>& r) const {
@@ -154,7 +322,8 @@ class FinalGatherIndirect final : public IndirectEstimate {
                 std::vector<const GatherRecord*> r = {
                     &recs[index[c.y0 * w + c.x0]], &recs[index[c.y0 * w + c.x1]],
                     &recs[index[c.y1 * w + c.x0]], &recs[index[c.y1 * w + c.x1]]};
-                if (cell_agrees(c, r) || (c.x1 - c.x0 <= 1 && c.y1 - c.y0 <= 1)) {
+                if (none_valid(r) || cell_agrees(c, r) ||
+                    (c.x1 - c.x0 <= 1 && c.y1 - c.y0 <= 1)) {
                     leaves.push_back(c);
                     continue;
                 }
@@ -170,6 +339,7 @@ class FinalGatherIndirect final : public IndirectEstimate {
             cells = std::move(next);
         }
         interpolate(leaves, index, recs);
+        world_.add(recs);
     }
 
     // Every pixel of an agreeing leaf, from its four corners: bilinear weights on the
@@ -189,7 +359,7 @@ class FinalGatherIndirect final : public IndirectEstimate {
                 &recs[index[c.y0 * w + c.x0]], &recs[index[c.y0 * w + c.x1]],
                 &recs[index[c.y1 * w + c.x0]], &recs[index[c.y1 * w + c.x1]]};
             std::vector<const GatherRecord*> rv(r, r + 4);
-            if (!cell_agrees(c, rv)) continue;
+            if (none_valid(rv) || !cell_agrees(c, rv)) continue;
             const int xs[4] = {c.x0, c.x1, c.x0, c.x1}, ys[4] = {c.y0, c.y0, c.y1, c.y1};
             const float sx = std::max(1, c.x1 - c.x0), sy = std::max(1, c.y1 - c.y0);
             for (int y = c.y0; y <= c.y1; ++y)
@@ -214,7 +384,9 @@ class FinalGatherIndirect final : public IndirectEstimate {
     int width_, height_;
     std::vector<Cached> cache_;       // per pixel, with final_gather.cache
     std::vector<int> record_pixels_;  // the pixels that hold a record (refine.indirect)
-    mutable long long gathered_pixels_ = 0;
+    // The same records in the scene, and those placed lazily (irradiance() adds them).
+    mutable WorldRecords world_;
+    mutable long long gathered_pixels_ = 0, world_lookups_ = 0, world_records_ = 0;
 };
 
 }  // namespace

@@ -101,10 +101,20 @@ def reference_args(spp: int) -> list[str]:
     return ["--mode", "reference", "--seed", "1000", "--set", f"sampling.spp={spp}"]
 
 
+def engine_identity(engine: Path) -> str:
+    """The engine's version and a hash of what renders: the binary and its kernels (the
+    version string alone stays the same across code changes)."""
+    version = subprocess.run([str(engine), "--version"], capture_output=True, text=True).stdout
+    h = hashlib.sha256(version.encode())
+    for f in [engine] + sorted((ROOT / "kernels_cl").rglob("*")):
+        if f.is_file():
+            h.update(f.read_bytes())
+    return h.hexdigest()
+
+
 def reference_key(scene: str, sets: list[str], ref_args: list[str]) -> str:
-    """The reference's cache key: the engine's version, the scene and every setting."""
-    version = subprocess.run([str(ENGINE), "--version"], capture_output=True, text=True).stdout
-    text = "\0".join([version, Path(scene).read_text(), json.dumps(sets + ref_args)])
+    """The reference's cache key: the engine's identity, the scene and every setting."""
+    text = "\0".join([engine_identity(ENGINE), Path(scene).read_text(), json.dumps(sets + ref_args)])
     return hashlib.sha256(text.encode()).hexdigest()[:12]
 
 
