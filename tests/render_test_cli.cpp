@@ -579,6 +579,7 @@ void expect_interrupted(int sig, int code) {
     apm::test::Background engine(apm::test::engine_command(
         fmt::format("render scenes/cornell.yaml {} --seed 9 -o {} -o {}", kSlowRender,
                     d.file("x.exr"), d.file("x.png"))));
+    ASSERT_TRUE(engine.wait_until_blocked(sig, std::chrono::seconds(60)));
     std::this_thread::sleep_for(std::chrono::milliseconds(400));  // into the render
     engine.signal(sig);
     CliRun r = engine.wait();

@@ -60,10 +60,17 @@ IrradianceRecords::IrradianceRecords(const PhotonMap& map, int stride,
     std::vector<abi::Photon> records((photons.size() + step - 1) / step);
     ranges(static_cast<int>(records.size()), [&](int b, int e) {
         for (int i = b; i < e; ++i) {
-            abi::Photon r = photons[static_cast<size_t>(i) * step];
+            const size_t at = static_cast<size_t>(i) * step;
+            abi::Photon r = photons[at];
             const abi::Float3& x = r.position;
-            Vec3 irradiance =
-                map.irradiance(Vec3(x.x, x.y, x.z), decode_oct(r.normal_oct), settings);
+            // A fixed-radius estimate (a progressive pass) leaves out the photon the
+            // record sits on: counted, it adds its own flux over the disc, a bias that
+            // grows as the radius shrinks. The k-nearest estimate keeps it, as
+            // Christensen's does.
+            const uint32_t self =
+                settings.fixed_radius > 0 ? static_cast<uint32_t>(at) : kNoPhoton;
+            Vec3 irradiance = map.irradiance(Vec3(x.x, x.y, x.z),
+                                             decode_oct(r.normal_oct), settings, self);
             r.power = {irradiance.x, irradiance.y, irradiance.z};
             records[static_cast<size_t>(i)] = r;
         }

@@ -62,8 +62,13 @@ class AgreeingKnnResult {
     using IndexType = uint32_t;
 
     AgreeingKnnResult(size_t k, float radius2, const abi::Photon* photons, Vec3 n,
-                      std::vector<PhotonNeighbor>& heap)
-        : k_(k), radius2_(radius2), photons_(photons), n_(n), heap_(heap) {
+                      uint32_t exclude, std::vector<PhotonNeighbor>& heap)
+        : k_(k),
+          radius2_(radius2),
+          photons_(photons),
+          n_(n),
+          exclude_(exclude),
+          heap_(heap) {
         init();
     }
 
@@ -78,7 +83,8 @@ class AgreeingKnnResult {
         // nanoflann only offers points with dist2 < worstDist() as read at the start
         // of the leaf, so a full heap still needs the comparison.
         if (full() && !(dist2 < heap_.front().dist2)) return true;
-        if (!normal_agrees(photons_[index].normal_oct, n_)) return true;
+        if (index == exclude_ || !normal_agrees(photons_[index].normal_oct, n_))
+            return true;
         if (full()) {
             std::pop_heap(heap_.begin(), heap_.end(), farther);
             heap_.back() = {index, dist2};
@@ -100,6 +106,7 @@ class AgreeingKnnResult {
     float radius2_;
     const abi::Photon* photons_;
     Vec3 n_;
+    uint32_t exclude_;
     std::vector<PhotonNeighbor>& heap_;
 };
 
@@ -126,7 +133,7 @@ struct PhotonMap::Impl {
     // Fills `heap` with the photons an estimate at (x, n) uses; returns false (and an
     // empty heap) when there is nothing to search.
     bool search(Vec3 x, Vec3 n, const EstimateSettings& s,
-                std::vector<PhotonNeighbor>& heap) const {
+                std::vector<PhotonNeighbor>& heap, uint32_t exclude = kNoPhoton) const {
         heap.clear();
         const bool fixed = s.fixed_radius > 0.0f;
         const float radius = fixed ? s.fixed_radius : s.max_radius;
@@ -135,7 +142,7 @@ struct PhotonMap::Impl {
         // Without a cap the heap never fills, so worstDist() stays the radius.
         const size_t k =
             fixed ? std::numeric_limits<size_t>::max() : static_cast<size_t>(s.k);
-        AgreeingKnnResult result(k, radius2, photons.data(), n, heap);
+        AgreeingKnnResult result(k, radius2, photons.data(), n, exclude, heap);
         const float query[3] = {x.x, x.y, x.z};
         tree->findNeighbors(result, query, nanoflann::SearchParams());
         return true;
@@ -156,11 +163,13 @@ std::vector<PhotonNeighbor> PhotonMap::gather(Vec3 x, Vec3 n,
     return found;
 }
 
-Vec3 PhotonMap::irradiance(Vec3 x, Vec3 n, const EstimateSettings& settings) const {
+Vec3 PhotonMap::irradiance(Vec3 x, Vec3 n, const EstimateSettings& settings,
+                           uint32_t exclude) const {
     if (!impl_) return Vec3(0.0f);
     // Per-thread scratch: no allocation per query, no state shared between threads.
     thread_local std::vector<PhotonNeighbor> found;
-    if (!impl_->search(x, n, settings, found) || found.empty()) return Vec3(0.0f);
+    if (!impl_->search(x, n, settings, found, exclude) || found.empty())
+        return Vec3(0.0f);
 
     const bool fixed = settings.fixed_radius > 0.0f;
     const float max_r = fixed ? settings.fixed_radius : settings.max_radius;

@@ -31,6 +31,8 @@ struct PhotonNeighbor {
     float dist2;
 };
 
+inline constexpr uint32_t kNoPhoton = 0xffffffffu;
+
 class PhotonMap {
   public:
     PhotonMap();  // empty: every estimate is zero
@@ -44,8 +46,11 @@ class PhotonMap {
     // (dot > 0.5, so that photons on another surface are not counted), divided by the
     // filter-normalised disc area pi r^2, r = distance to the farthest one used (the
     // max radius when fewer than k are found). Multiply by albedo / pi for radiance.
-    // Thread-safe.
-    Vec3 irradiance(Vec3 x, Vec3 n, const EstimateSettings& settings) const;
+    // `exclude`: a photon left out (an estimate at a photon's own position, which would
+    // otherwise count it: a bias of 1 / (photons in the disc), which grows as a
+    // progressive radius shrinks). Thread-safe.
+    Vec3 irradiance(Vec3 x, Vec3 n, const EstimateSettings& settings,
+                    uint32_t exclude = kNoPhoton) const;
     // The photons irradiance() sums at (x, n), in no particular order (tests, viewer).
     std::vector<PhotonNeighbor> gather(Vec3 x, Vec3 n,
                                        const EstimateSettings& settings) const;

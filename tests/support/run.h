@@ -6,9 +6,12 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
 #include <cstdlib>
+#include <fstream>
 #include <memory>
 #include <string>
+#include <thread>
 
 #include "tests/support/files.h"
 
@@ -60,6 +63,24 @@ class Background {
 
     pid_t pid() const { return pid_; }
     void signal(int sig) const { ::kill(pid_, sig); }
+    // Waits (up to `timeout`) until the process blocks `sig` in its main thread, which
+    // the engine does when it takes signals on a thread of its own: a signal sent
+    // before that would kill it by default disposition, which on a loaded machine a
+    // fixed sleep cannot rule out. Reads SigBlk of /proc/PID/status (Linux).
+    bool wait_until_blocked(int sig, std::chrono::seconds timeout) const {
+        const auto end = std::chrono::steady_clock::now() + timeout;
+        const std::string status = "/proc/" + std::to_string(pid_) + "/status";
+        while (std::chrono::steady_clock::now() < end) {
+            std::ifstream in(status);
+            std::string line;
+            while (std::getline(in, line))
+                if (line.rfind("SigBlk:", 0) == 0 &&
+                    (std::stoull(line.substr(7), nullptr, 16) >> (sig - 1)) & 1)
+                    return true;
+            std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        }
+        return false;
+    }
     // Waits for the exit; code is -1 when the command was killed by a signal.
     CommandResult wait() {
         int status = 0;
