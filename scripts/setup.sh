@@ -45,7 +45,7 @@ if [ ! -x .venv/bin/python ] ||
     .venv/bin/pip install -q --disable-pip-version-check -r python/requirements.txt
 fi
 
-if ((bench)) && ! .venv/bin/python -c "import mitsuba" 2>/dev/null; then
+if ((bench)) && ! .venv/bin/python -c "import mitsuba, matplotlib" 2>/dev/null; then
     echo "setup: installing the benchmark packages" >&2
     .venv/bin/pip install -q --disable-pip-version-check -r python/requirements-bench.txt
 fi

@@ -34,6 +34,8 @@ apm_test(photon)
 apm_test(output PkgConfig::OIIO)
 apm_test(render PkgConfig::OIIO apm_test_kernels)
 add_dependencies(render_tests apm-engine)  # render_test_cli runs it
+# The CLI's progress line is not a library of its own: its test compiles it in.
+target_sources(render_tests PRIVATE ${PROJECT_SOURCE_DIR}/engine/cli/progress.cpp)
 
 # The pyopencl kernel tests, run with the project venv's interpreter.
 set(APM_PYTHON "${PROJECT_SOURCE_DIR}/.venv/bin/python" CACHE FILEPATH

@@ -174,6 +174,7 @@ int run_gui(ViewerState& s, const ViewerOptions& opt) {
                 }
             }
             if (!s.job.running()) ++settled;
+            if (!screenshot && s.reload_changed()) spdlog::info("{}", s.message);
 
             ImGui_ImplOpenGL3_NewFrame();
             ImGui_ImplGlfw_NewFrame();

@@ -11,10 +11,20 @@ void ViewerState::set_a(RenderData data) {
         a->has_stats() ? json_at(a->stats, "settings") : nullptr;
     knobs = knob_values(settings);
     if (!a->scene_path.empty()) scene_path = a->scene_path;
+    if (a->exr_path != watch.path()) watch = RenderWatch(a->exr_path);
     if (resized) view.fit_pending = true;
     if (selected && (selected->x >= a->frame.width || selected->y >= a->frame.height))
         selected.reset();
     dirty = true;
+}
+
+bool ViewerState::reload_changed() {
+    std::optional<RenderData> now = reload_if_changed(watch);
+    if (!now) return false;
+    now->label = a ? a->label : now->label;
+    set_a(std::move(*now));
+    message = "reloaded " + a->exr_path;
+    return true;
 }
 
 bool ViewerState::start_rerender() {

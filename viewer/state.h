@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "viewer/core/composite.h"
+#include "viewer/core/file_watch.h"
 #include "viewer/core/inspector.h"
 #include "viewer/core/render_data.h"
 #include "viewer/core/rerender.h"
@@ -30,6 +31,7 @@ struct ViewerState {
     std::string composite_note;
 
     ViewTransform view;
+    RenderWatch watch;  // A's files on disk (set_a follows A's path)
     std::optional<PixelPos> selected, hovered;
     Inspector inspector;  // keeps the selected pixel's scene re-trace between frames
 
@@ -56,6 +58,9 @@ struct ViewerState {
         return a ? shown_render(&*a, b ? &*b : nullptr, comp) : nullptr;
     }
     void set_a(RenderData data);  // new A: knobs from its settings, refit
+    // A whose files changed on disk (a progressive render's checkpoint) read again,
+    // keeping the view, the overlays, B and the selected pixel; true then.
+    bool reload_changed();
     // Starts a re-render with the knobs (and the render's settings when
     // base_on_render); false with `message` set when it cannot start.
     bool start_rerender();

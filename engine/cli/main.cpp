@@ -221,7 +221,7 @@ int cmd_render(const CommonArgs& a, const OutputArgs& o, const ProgressiveArgs& 
             apm::cli::throw_if_interrupted();
             bar.update(f, stage);
         },
-        on_pass);
+        on_pass, [&](const apm::PassStatus& status) { bar.set_passes(status); });
     bar.update(-1, "output");
     for (const auto& w : apm::cap_warnings(r.stats)) spdlog::warn("{}", w);
     // An interrupted progressive render still writes the mean of its complete passes.

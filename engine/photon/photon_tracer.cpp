@@ -7,6 +7,11 @@
 
 namespace apm {
 
+namespace {
+// The caustic map's photons draw from another stream than the global map's.
+constexpr uint32_t kCausticSeedSalt = 0xc0ffee11u;
+}  // namespace
+
 void stratify(int cells, int& grid_x, int& grid_y) {
     int a = std::max(1, static_cast<int>(std::sqrt(static_cast<double>(cells))));
     while (a > 1 && cells % a != 0) --a;
@@ -103,9 +108,11 @@ std::vector<abi::PhotonCell> PhotonTracer::launch(
 void PhotonTracer::run_batch(abi::EmitBatch b, int grid_x, int grid_y,
                              const EmissionSettings& es, const cl::Buffer& targets,
                              std::vector<abi::Photon>& out, MapStats& stats,
-                             std::vector<RefinedCell>& refined) {
+                             std::vector<RefinedCell>& refined, LayoutBatch* record) {
     b.coarse_cells = grid_x * grid_y;
     b.max_depth = es.refine ? es.max_depth : 0;
+    if (record) record->batch = b;
+    std::vector<abi::PhotonCell>* leaves = record ? &record->leaves : nullptr;
     std::vector<abi::PhotonCell> cells;
     cells.reserve(static_cast<size_t>(grid_x) * grid_y);
     for (int y = 0; y < grid_y; ++y)
@@ -117,6 +124,13 @@ void PhotonTracer::run_batch(abi::EmitBatch b, int grid_x, int grid_y,
         if (progress_) progress_(double(coarse_done_) / double(coarse_total_), depth);
         b.refine = es.refine && depth < es.max_depth ? 1 : 0;
         std::vector<abi::PhotonCell> queued = launch(b, cells, targets, out, stats);
+        if (leaves) {  // both in path order: the cells not queued were traced
+            size_t q = 0;
+            for (const auto& c : cells) {
+                while (q < queued.size() && queued[q].path < c.path) ++q;
+                if (q == queued.size() || queued[q].path != c.path) leaves->push_back(c);
+            }
+        }
         // ---- Within adaptive.max_cells: the cells whose children no longer fit are
         // traced as they are (their photons stand for the whole cell) ----
         const long long children = static_cast<long long>(es.split) * es.split;
@@ -130,6 +144,7 @@ void PhotonTracer::run_batch(abi::EmitBatch b, int grid_x, int grid_y,
             leaf.refine = 0;
             launch(leaf, unsplit, targets, out, stats);
             stats.emitted -= static_cast<long long>(unsplit.size());  // counted above
+            if (leaves) leaves->insert(leaves->end(), unsplit.begin(), unsplit.end());
         }
         stats.refined_paths += static_cast<long long>(queued.size()) * children;
         stats.refined_cells += static_cast<long long>(queued.size());
@@ -161,7 +176,8 @@ void PhotonTracer::run_batch(abi::EmitBatch b, int grid_x, int grid_y,
 }
 
 PhotonTraceResult PhotonTracer::trace(const EmissionSettings& settings, uint32_t seed,
-                                      const std::function<void(double, int)>& progress) {
+                                      const std::function<void(double, int)>& progress,
+                                      EmissionLayout* layout) {
     auto t0 = std::chrono::steady_clock::now();
     PhotonTraceResult result;
     next_path_ = 0;
@@ -189,7 +205,7 @@ PhotonTraceResult PhotonTracer::trace(const EmissionSettings& settings, uint32_t
         const float extent = abi::Light_PowerScale(l.type, l.area);
         b.power_scale = extent;
         run_batch(b, gx, gy, settings, no_targets, result.global, result.global_stats,
-                  result.refined);
+                  result.refined, layout ? &layout->batches.emplace_back() : nullptr);
         Vec3 le(l.radiance.x, l.radiance.y, l.radiance.z);
         result.global_stats.emitted_power =
             result.global_stats.emitted_power + le * extent;
@@ -224,14 +240,54 @@ PhotonTraceResult PhotonTracer::trace(const EmissionSettings& settings, uint32_t
                 b.target = static_cast<int>(k);
                 int gx, gy;
                 stratify(cells[k], gx, gy);
-                b.seed = seed ^ 0xc0ffee11u;
+                b.seed = seed ^ kCausticSeedSalt;
                 b.max_bounces = settings.max_bounces;
                 b.num_targets = static_cast<int>(targets.size());
                 b.spread_limit = settings.caustic_spread_limit;
+                LayoutBatch* record = nullptr;
+                if (layout) (record = &layout->batches.emplace_back())->targets = targets;
                 run_batch(b, gx, gy, settings, tbuf, result.caustic, result.caustic_stats,
-                          result.refined);
+                          result.refined, record);
             }
         }
+    }
+    if (layout) {
+        layout->caustic_stats = result.caustic_stats;
+        layout->global_stats = result.global_stats;
+        layout->refined = result.refined;
+    }
+    result.seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return result;
+}
+
+PhotonTraceResult PhotonTracer::trace(const EmissionLayout& layout, uint32_t seed,
+                                      const std::function<void(double, int)>& progress) {
+    auto t0 = std::chrono::steady_clock::now();
+    PhotonTraceResult result;
+    // The decisions are the layout's; emitted, stored and rays are this trace's own.
+    for (auto [in, out] : {std::pair{&layout.caustic_stats, &result.caustic_stats},
+                           std::pair{&layout.global_stats, &result.global_stats}}) {
+        out->refined_cells = in->refined_cells;
+        out->refined_for_spread = in->refined_for_spread;
+        out->refined_paths = in->refined_paths;
+        out->cap_reached = in->cap_reached;
+        out->emitted_power = in->emitted_power;
+    }
+    result.refined = layout.refined;
+    for (size_t i = 0; i < layout.batches.size(); ++i) {
+        if (progress) progress(double(i) / double(layout.batches.size()), 0);
+        const LayoutBatch& lb = layout.batches[i];
+        if (lb.leaves.empty()) continue;
+        abi::EmitBatch b = lb.batch;
+        b.seed = b.map == APM_MAP_CAUSTIC ? seed ^ kCausticSeedSalt : seed;
+        b.refine = 0;
+        std::vector<abi::PhotonCell> cells = lb.leaves;
+        for (auto& c : cells) c.pos_u = c.pos_v = -1.0f;  // a fresh point on the light
+        const bool caustic = b.map == APM_MAP_CAUSTIC;
+        launch(b, cells, upload(cl_, lb.targets),
+               caustic ? result.caustic : result.global,
+               caustic ? result.caustic_stats : result.global_stats);
     }
     result.seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -30,6 +30,22 @@ struct RefinedCell {
     abi::PhotonCell cell;
 };
 
+// One emission batch as its refinement left it: the cells it traced unsplit (the
+// leaves of its refinement tree).
+struct LayoutBatch {
+    abi::EmitBatch batch;                     // its seed and refine are the tracer's
+    std::vector<abi::CausticTarget> targets;  // caustic: the balance; global: none
+    std::vector<abi::PhotonCell> leaves;
+};
+
+// A whole emission as refined. Traced again with another seed, it makes the same
+// refinement decisions without predicting them (progressive.decisions: reuse).
+struct EmissionLayout {
+    std::vector<LayoutBatch> batches;
+    MapStats caustic_stats, global_stats;  // the decisions' counts and emitted power
+    std::vector<RefinedCell> refined;
+};
+
 struct PhotonTraceResult {
     std::vector<abi::Photon> caustic, global;
     MapStats caustic_stats, global_stats;
@@ -68,16 +84,23 @@ class PhotonTracer {
                  const std::string& build_options = "");
     // progress(f, level): the fraction of coarse cells done and the refinement level
     // being traced (optional).
+    // `layout` (optional) receives the emission as refined.
     PhotonTraceResult trace(const EmissionSettings& settings, uint32_t seed,
+                            const std::function<void(double, int)>& progress = {},
+                            EmissionLayout* layout = nullptr);
+    // The leaves of `layout`, unrefined, with `seed`: each leaf draws its own point on
+    // the light, so the photons are an unbiased sample of the cells they stand for.
+    PhotonTraceResult trace(const EmissionLayout& layout, uint32_t seed,
                             const std::function<void(double, int)>& progress = {});
 
   private:
     // Traces the coarse grid_x * grid_y cells of one batch and, level by level, the
     // children of the cells the kernel queued for refinement.
+    // `record` (optional) receives the batch and the cells it traced unsplit.
     void run_batch(abi::EmitBatch batch, int grid_x, int grid_y,
                    const EmissionSettings& es, const cl::Buffer& targets,
                    std::vector<abi::Photon>& out, MapStats& stats,
-                   std::vector<RefinedCell>& refined);
+                   std::vector<RefinedCell>& refined, LayoutBatch* record);
     // One kernel launch over `cells`; appends the stored photons (in path order) and
     // returns the queued cells (in path order).
     std::vector<abi::PhotonCell> launch(abi::EmitBatch b,

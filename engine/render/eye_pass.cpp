@@ -3,6 +3,7 @@
 #include <chrono>
 
 #include "apm/shared_math.h"
+#include "engine/render/decisions.h"
 #include "engine/render/indirect.h"
 #include "engine/render/parallel.h"
 
@@ -103,6 +104,22 @@ using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) {
     return std::chrono::duration<double>(Clock::now() - t).count();
 }
+
+// The tile's AA sub-sample sides: n without adaptive AA; else replayed from `reused`,
+// else predicted (`eye_rays` counts the centre rays with duals; recorded into `reused`).
+std::vector<int> aa_sides(EyePass& eye, const RenderPlan& plan, int first, int count,
+                          ReusedDecisions* reused, long long& eye_rays) {
+    if (!plan.eye.adaptive_aa) return std::vector<int>(count, plan.eye.aa_n);
+    if (reused && reused->recorded)
+        return {reused->aa_side.begin() + first, reused->aa_side.begin() + first + count};
+    std::vector<int> side = eye.classify(first, count);
+    eye_rays += count;
+    if (reused) {
+        reused->aa_side.resize(static_cast<size_t>(plan.width) * plan.height);
+        std::copy(side.begin(), side.end(), reused->aa_side.begin() + first);
+    }
+    return side;
+}
 }  // namespace
 
 EyePassResult run_eye_pass(EyePass& eye, const RenderPlan& plan,
@@ -110,7 +127,8 @@ EyePassResult run_eye_pass(EyePass& eye, const RenderPlan& plan,
                            const PhotonMap& caustic_map,
                            const EstimateSettings& caustic_estimate,
                            const IndirectEstimate& indirect, HostPool& pool, Frame& fr,
-                           const std::function<void(double, const char*)>& progress) {
+                           const std::function<void(double, const char*)>& progress,
+                           ReusedDecisions* reused) {
     auto t = Clock::now();
     const int total = plan.width * plan.height;
     const int aa = plan.eye.aa_n;
@@ -126,9 +144,7 @@ EyePassResult run_eye_pass(EyePass& eye, const RenderPlan& plan,
     for (int first = 0; first < total; first += tile) {
         int count = std::min(tile, total - first);
         auto tk = Clock::now();
-        std::vector<int> side = plan.eye.adaptive_aa ? eye.classify(first, count)
-                                                     : std::vector<int>(count, aa);
-        if (plan.eye.adaptive_aa) res.eye_rays += count;  // the centre rays with duals
+        std::vector<int> side = aa_sides(eye, plan, first, count, reused, res.eye_rays);
         for (int i = 0; i < count; ++i) {
             const bool split = side[i] > 1;
             fr.refine_aa[first + i] = split ? 1.0f : 0.0f;

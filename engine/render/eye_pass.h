@@ -17,6 +17,7 @@ namespace apm {
 
 class IndirectEstimate;
 class HostPool;
+struct ReusedDecisions;
 
 struct TileResult {
     int first_pixel = 0, num_pixels = 0, max_hits = 0;
@@ -63,11 +64,14 @@ struct EyePassResult {
 
 // The whole image: the AA decision (refine.aa), the sub-samples' direct light, the
 // caustic map's estimate and `indirect`'s at every shading point, into `frame`.
+// `reused` (optional): the AA decisions to record, or once recorded to replay instead
+// of predicting them (decisions.h).
 EyePassResult run_eye_pass(EyePass& eye, const RenderPlan& plan,
                            const std::vector<abi::Material>& materials,
                            const PhotonMap& caustic_map,
                            const EstimateSettings& caustic_estimate,
                            const IndirectEstimate& indirect, HostPool& pool, Frame& frame,
-                           const std::function<void(double, const char*)>& progress);
+                           const std::function<void(double, const char*)>& progress,
+                           ReusedDecisions* reused = nullptr);
 
 }  // namespace apm

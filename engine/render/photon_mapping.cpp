@@ -31,7 +31,13 @@ PhotonMappingIntegrator::PhotonMappingIntegrator(const RenderContext& c)
 RenderResult PhotonMappingIntegrator::render_pass(const PassSpec& pass,
                                                   const Progress& progress) {
     const RenderPlan& plan = ctx_.plan;
-    PhotonTraceResult photons = trace_photons(tracer_, plan, pass.seed, progress);
+    // Reused decisions: pass 1 records them, every later pass replays them.
+    ReusedDecisions* reused = nullptr;
+    if (plan.progressive.decisions == PassDecisions::Reuse) {
+        if (pass.index == 1) reused_ = {};
+        reused = &reused_;
+    }
+    PhotonTraceResult photons = trace_photons(tracer_, plan, pass.seed, progress, reused);
     if (progress) progress(-1, "kd-trees");
     EstimateSettings caustic = plan.estimate, global = plan.estimate;
     caustic.fixed_radius = pass.caustic_radius;
@@ -44,7 +50,8 @@ RenderResult PhotonMappingIntegrator::render_pass(const PassSpec& pass,
     eye_.set_seed(pass.seed);
     EyePassResult eye =
         run_eye_pass(eye_, plan, ctx_.scene.materials, maps.caustic,
-                     maps.caustic_estimate, *indirect_, pool_, fr, progress);
+                     maps.caustic_estimate, *indirect_, pool_, fr, progress, reused);
+    if (reused) reused->recorded = true;
 
     indirect_->write_layers(fr);
     const long long light_oversampled = light_decision_maps(plan, eye.counts, fr);

@@ -4,6 +4,7 @@
 #pragma once
 
 #include "engine/photon/photon_tracer.h"
+#include "engine/render/decisions.h"
 #include "engine/render/eye_pass.h"
 #include "engine/render/indirect.h"
 #include "engine/render/integrator.h"
@@ -22,6 +23,7 @@ class PhotonMappingIntegrator final : public Integrator {
     EyePass eye_;
     std::unique_ptr<IndirectEstimate> indirect_;
     HostPool pool_;
+    ReusedDecisions reused_;  // progressive.decisions: reuse
 };
 
 }  // namespace apm

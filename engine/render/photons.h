@@ -10,8 +10,13 @@
 
 namespace apm {
 
+struct ReusedDecisions;
+
+// `reused` (optional): the emission layout to record, or once recorded to trace again
+// instead of refining (decisions.h).
 PhotonTraceResult trace_photons(PhotonTracer& tracer, const RenderPlan& plan,
                                 uint32_t seed,
-                                const std::function<void(double, const char*)>& progress);
+                                const std::function<void(double, const char*)>& progress,
+                                ReusedDecisions* reused = nullptr);
 
 }  // namespace apm

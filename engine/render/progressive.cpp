@@ -63,8 +63,8 @@ float pass_radius(float r1, int index, float alpha) {
 
 RenderResult render_passes(Integrator& integrator, const RenderPlan& plan,
                            const Progress& progress, const PassCallback& on_pass,
-                           const nlohmann::json& render_stats,
-                           const abi::Camera& camera) {
+                           const nlohmann::json& render_stats, const abi::Camera& camera,
+                           const PassStatusCallback& on_status) {
     if (!plan.is_progressive()) return integrator.render_pass({1, plan.seed}, progress);
 
     const ProgressiveSettings& pg = plan.progressive;
@@ -79,13 +79,20 @@ RenderResult render_passes(Integrator& integrator, const RenderPlan& plan,
     float r1_global = r1_caustic;
     std::string stopped_by = "passes";
     int done = 0;
+    double done_s = 0;  // when the passes so far were complete
     for (int i = 1; i <= max_passes; ++i) {
         PassSpec pass{i, pass_seed(plan.seed, i)};
         pass.caustic_radius = i == 1 ? r1_caustic : pass_radius(r1_caustic, i, pg.alpha);
         pass.global_radius = i == 1 ? r1_global : pass_radius(r1_global, i, pg.alpha);
         std::string stage;
         Progress pass_progress;
-        if (progress)
+        if (on_status)  // the status shows the pass: the stage and its own fraction
+            pass_progress = [&](double f, const char* what) {
+                on_status({i, max_passes == kUnboundedPasses ? 0 : max_passes, pg.time,
+                           since(start), done_s});
+                if (progress) progress(f, what);
+            };
+        else if (progress)  // the pass in the stage's name, the fraction of all passes
             pass_progress = [&](double f, const char* what) {
                 stage = max_passes == kUnboundedPasses
                             ? fmt::format("pass {} {}", i, what)
@@ -143,6 +150,7 @@ RenderResult render_passes(Integrator& integrator, const RenderPlan& plan,
             stopped_by = "callback";
             break;
         }
+        done_s = since(start);
         if (pg.time > 0 && since(start) >= pg.time) {
             stopped_by = "time";
             break;

@@ -25,6 +25,19 @@ float pass_radius(float r1, int index, float alpha);
 // reached, say). Checkpoints are written from here.
 using PassCallback = std::function<bool(const RenderResult& mean, int passes)>;
 
+// Where a progressive render stands, for a progress display (engine/cli/progress.h).
+struct PassStatus {
+    int pass = 1;          // the pass in flight, from 1
+    int max_passes = 0;    // the plan's passes; 0: as many as the time budget allows
+    double budget_s = 0;   // the time budget (progressive.time); 0: none
+    double elapsed_s = 0;  // since pass 1 began
+    double done_s = 0;     // of that, until the passes before this one were complete
+};
+// Called with the status at every stage of every pass, before `progress`; with it,
+// `progress` gets each stage's own name and fraction, without it "pass i/N stage"
+// and the fraction of all the passes.
+using PassStatusCallback = std::function<void(const PassStatus&)>;
+
 // Renders the plan's passes with `integrator` (a one-pass plan: exactly render_pass of
 // pass 1) and returns their mean, with the stats of all of them: photons, rays and stage
 // times summed, and a "progressive" section (passes, radii, per-pass time and photons,
@@ -34,6 +47,7 @@ using PassCallback = std::function<bool(const RenderResult& mean, int passes)>;
 RenderResult render_passes(Integrator& integrator, const RenderPlan& plan,
                            const Progress& progress, const PassCallback& on_pass = {},
                            const nlohmann::json& render_stats = {},
-                           const abi::Camera& camera = {});
+                           const abi::Camera& camera = {},
+                           const PassStatusCallback& on_status = {});
 
 }  // namespace apm

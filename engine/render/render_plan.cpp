@@ -124,7 +124,13 @@ void to_json(nlohmann::json& j, const EstimateSettings& e) {
          {"cone_k", e.cone_k},
          {"fixed_radius", e.fixed_radius}};
 }
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ProgressiveSettings, passes, time, alpha, radius)
+void to_json(nlohmann::json& j, const ProgressiveSettings& p) {
+    j = {{"passes", p.passes},
+         {"time", p.time},
+         {"alpha", p.alpha},
+         {"radius", p.radius},
+         {"decisions", to_string(p.decisions)}};
+}
 
 nlohmann::json RenderPlan::to_json() const {
     return {{"mode", to_string(mode)},

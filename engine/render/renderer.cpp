@@ -17,7 +17,8 @@ double since(Clock::time_point t) {
 }  // namespace
 
 RenderResult render(const Scene& scene, const RenderPlan& plan, ClContext& cl,
-                    const Progress& progress, const PassCallback& on_pass) {
+                    const Progress& progress, const PassCallback& on_pass,
+                    const PassStatusCallback& on_status) {
     auto t_total = Clock::now();
     CompiledScene cs = compile_scene(scene);
     DeviceScene dev(cl, cs.bvh.nodes, cs.prims, cs.materials, cs.lights, cs.camera);
@@ -32,8 +33,8 @@ RenderResult render(const Scene& scene, const RenderPlan& plan, ClContext& cl,
     add_render_stats(render_stats, scene, cs, plan, cl.info());
     render_stats["time_s"]["bvh"] = cs.bvh_seconds;
     render_stats["time_s"]["kernel_build"] = kernel_build;
-    RenderResult result =
-        render_passes(*integrator, plan, progress, on_pass, render_stats, cs.camera);
+    RenderResult result = render_passes(*integrator, plan, progress, on_pass,
+                                        render_stats, cs.camera, on_status);
 
     result.camera = cs.camera;
     result.stats.merge_patch(render_stats);

@@ -22,7 +22,8 @@ struct RenderOptions {
 
 // Throws ClError (device problems) or std::runtime_error.
 RenderResult render(const Scene& scene, const RenderPlan& plan, ClContext& cl,
-                    const Progress& progress = {}, const PassCallback& on_pass = {});
+                    const Progress& progress = {}, const PassCallback& on_pass = {},
+                    const PassStatusCallback& on_status = {});
 // The same with the plan resolved from the scene and the options.
 RenderResult render(const Scene& scene, ClContext& cl, const RenderOptions& options = {});
 

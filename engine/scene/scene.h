@@ -97,6 +97,9 @@ enum class Mode { Adaptive, Conventional, Reference };
 // FinalGather traces gather rays to precomputed irradiance (docs/METHOD.md §9).
 enum class IndirectEstimator { Direct, FinalGather };
 enum class PhotonFilter { None, Cone };
+// What passes 2.. of a progressive render decide anew (docs/METHOD.md, "Progressive
+// passes"): every adaptive decision at their own samples, or pass 1's decisions.
+enum class PassDecisions { Repredict, Reuse };
 
 struct PhotonSettings {
     int caustic = 25000;      // photons emitted for the caustic map
@@ -147,6 +150,7 @@ struct ProgressiveSettings {
     float time = 0;  // seconds: stop after the pass that crosses it; 0 = no budget
     float alpha = 2.0f / 3.0f;  // r_i^2 = r_{i-1}^2 (i - 1 + alpha) / i
     float radius = 0;  // r_1 of both maps; 0 = each map's mean k-nearest radius, pass 1
+    PassDecisions decisions = PassDecisions::Repredict;
 };
 
 // indirect: final_gather (docs/METHOD.md §9).
@@ -214,6 +218,7 @@ Override parse_override(const std::string& text);
 const char* to_string(Mode m);
 const char* to_string(IndirectEstimator e);
 const char* to_string(PhotonFilter f);
+const char* to_string(PassDecisions d);
 const char* to_string(MaterialType t);
 
 }  // namespace apm

@@ -63,6 +63,8 @@ constexpr Named<IndirectEstimator> kIndirect[] = {
     {"final_gather", IndirectEstimator::FinalGather}};
 constexpr Named<PhotonFilter> kFilters[] = {{"cone", PhotonFilter::Cone},
                                             {"none", PhotonFilter::None}};
+constexpr Named<PassDecisions> kDecisions[] = {{"repredict", PassDecisions::Repredict},
+                                               {"reuse", PassDecisions::Reuse}};
 constexpr Named<MaterialType> kMaterialTypes[] = {
     {"diffuse", MaterialType::Diffuse},
     {"mirror", MaterialType::Mirror},
@@ -80,6 +82,8 @@ std::span<const Named<E>> names_of() {
         return kFilters;
     else if constexpr (std::is_same_v<E, MaterialType>)
         return kMaterialTypes;
+    else if constexpr (std::is_same_v<E, PassDecisions>)
+        return kDecisions;
     else
         static_assert(sizeof(E) == 0, "an enumeration without a name table");
 }
@@ -152,7 +156,8 @@ constexpr Rule kPerfectSquare{[](double v) {
 template <class T>
 using Member =
     std::variant<int T::*, uint32_t T::*, float T::*, Vec3 T::*, std::string T::*,
-                 bool T::*, Mode T::*, IndirectEstimator T::*, PhotonFilter T::*>;
+                 bool T::*, Mode T::*, IndirectEstimator T::*, PhotonFilter T::*,
+                 PassDecisions T::*>;
 
 // One key of one section. The value's YAML type follows from the member's C++ type:
 // int / uint32_t: integer; float: number; Vec3: [x, y, z] (or a scalar if broadcast);
@@ -234,6 +239,7 @@ const Fields<ProgressiveSettings> kProgressiveFields = {
     {.key = "alpha", .member = &ProgressiveSettings::alpha, .rule = kOpenUnit},
     // 0: each map's mean k-nearest radius in pass 1.
     {.key = "radius", .member = &ProgressiveSettings::radius, .rule = kLengthOrZero},
+    {.key = "decisions", .member = &ProgressiveSettings::decisions},
 };
 const Fields<GatherSettings> kGatherFields = {
     {.key = "rays", .member = &GatherSettings::rays, .rule = kPerfectSquare},
@@ -1281,6 +1287,7 @@ Override parse_override(const std::string& text) {
 const char* to_string(Mode m) { return name_of(m).data(); }
 const char* to_string(IndirectEstimator e) { return name_of(e).data(); }
 const char* to_string(PhotonFilter f) { return name_of(f).data(); }
+const char* to_string(PassDecisions d) { return name_of(d).data(); }
 const char* to_string(MaterialType t) { return name_of(t).data(); }
 
 }  // namespace apm
