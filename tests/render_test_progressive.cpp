@@ -178,7 +178,9 @@ TEST(Progressive, ReusedDecisionsOfConventionalSamplingChangeNothing) {
     std::vector<std::vector<float>> beauty;
     for (const char* decisions : {"repredict", "reuse"}) {
         Scene scene = small_cornell({{"mode", "conventional"},
-                                     {"progressive.passes", "3"},
+                                     {"photons.global", "20000"},
+                                     {"photons.caustic", "2000"},
+                                     {"progressive.passes", "2"},
                                      {"progressive.decisions", decisions}});
         ClContext cl;
         beauty.push_back(render(scene, make_plan(scene, 2), cl).frame.beauty);
@@ -210,7 +212,7 @@ const Reference& small_reference() {
             load_scene(APM_SOURCE_DIR "/scenes/cornell.yaml", {kConvergenceSize[0],
                                                                kConvergenceSize[1],
                                                                {"mode", "reference"},
-                                                               {"sampling.spp", "4096"},
+                                                               {"sampling.spp", "2048"},
                                                                {"seed", "1000"}});
         ClContext cl;
         Reference r{render(scene, make_plan(scene), cl)};

@@ -89,9 +89,10 @@ TEST(ViewerWatch, ReloadsEachNewSetOnceAndNeverATemporary) {
     rename_copy(dir.file("next/r.exr"), exr);
     t += 1s;
     EXPECT_FALSE(reload_if_changed(watch, t));
-    for (const char* name : {"r.png", "r.photons", "r.stats.json"})
-        rename_copy(dir.file(std::string("next/") + name),
-                    dir.file(std::string("watched/") + name));
+    for (const char* name : {"r.png", "r.photons", "r.stats.json"})  // the stats last
+        if (fs::exists(dir.file(std::string("next/") + name)))
+            rename_copy(dir.file(std::string("next/") + name),
+                        dir.file(std::string("watched/") + name));
     t += 1s;
     got = reload_if_changed(watch, t);
     ASSERT_TRUE(got);

@@ -238,9 +238,13 @@ def report(args, ref: table1.Run, noise: float, single_rel: float, single_flip: 
                      f"({single_rel / 10:.5f}) within {args.seconds:g} s (target ≤ 100 s: "
                      f"missed): the lowest was {best.relmse:.5f} at {best.seconds:.0f} s, "
                      f"{single_rel / best.relmse:.1f}× below it.")
-    if at100:
+    if at100 and ad[-1].seconds >= 100:
         lines.append(f"- at 100 s (pass {at100.passes}, {at100.seconds:.1f} s): relMSE "
                      f"**{at100.relmse:.5f}**, {at100.relmse / 0.001:.1f}× the 0.001 mark.")
+    elif at100:
+        lines.append(f"- 100 s not reached: at the end ({ad[-1].seconds:.1f} s, pass "
+                     f"{ad[-1].passes}) relMSE **{ad[-1].relmse:.5f}**, "
+                     f"{ad[-1].relmse / 0.001:.1f}× the 0.001 mark.")
     lines.append("")
 
     lines += ["Adaptive against conventional progressive at equal time (each conventional "
@@ -264,7 +268,8 @@ def report(args, ref: table1.Run, noise: float, single_rel: float, single_flip: 
                   "", "| time (s) | repredict passes | relMSE | reuse passes | relMSE |",
                   "|---|---|---|---|---|"]
         marks = sorted({min(reuse, key=lambda c: abs(c.seconds - t)).passes
-                        for t in (5, 10, 20, 50, 100, 200, 300) if t <= args.reuse_seconds})
+                        for t in (5, 10, 20, 50, 100, 200, 300) if t <= args.reuse_seconds}
+                       | {reuse[-1].passes})
         for c in (r for r in reuse if r.passes in marks):
             a = at_time(ad, c.seconds)
             if a:
