@@ -19,7 +19,19 @@ if(APM_BUILD_FUZZ)
   return()
 endif()
 
-find_package(Python3 REQUIRED COMPONENTS Interpreter)
+option(APM_BUILD_PYTHON "Build the Python module apm._engine (pybind11; docs/PYTHON.md)" ON)
+# The project venv's interpreter (the pytest suites; the module is built for it).
+set(APM_PYTHON "${PROJECT_SOURCE_DIR}/.venv/bin/python" CACHE FILEPATH
+    "Python with pyopencl, numpy and pytest")
+if(NOT SKBUILD AND NOT Python3_EXECUTABLE AND EXISTS ${APM_PYTHON})
+  set(Python3_EXECUTABLE ${APM_PYTHON})
+endif()
+if(APM_BUILD_PYTHON)
+  find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 2.10 CONFIG REQUIRED)
+else()
+  find_package(Python3 REQUIRED COMPONENTS Interpreter)
+endif()
 find_package(OpenCL REQUIRED)
 find_package(embree 3 REQUIRED)
 # OpenImageIO's CMake config names /usr/include/opencv4, absent without OpenCV: use pkg-config.

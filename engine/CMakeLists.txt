@@ -5,6 +5,8 @@ function(apm_module name)
   target_include_directories(apm_${name} PUBLIC ${PROJECT_SOURCE_DIR}
                              ${PROJECT_SOURCE_DIR}/kernels_cl/include)
   target_compile_options(apm_${name} PRIVATE -Wall -Wextra)
+  # The Python module (engine/python) links them into a shared object.
+  set_target_properties(apm_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endfunction()
 
 apm_module(log)
@@ -34,12 +36,19 @@ apm_module(render)
 target_link_libraries(apm_render PUBLIC apm_scene apm_accel apm_cl apm_photon apm_output
                       TBB::tbb PRIVATE fmt::fmt)
 
+apm_module(job)
+target_link_libraries(apm_job PUBLIC apm_render PRIVATE spdlog::spdlog fmt::fmt)
+target_compile_definitions(apm_job PRIVATE APM_VERSION="${PROJECT_VERSION}")
+
 file(GLOB cli_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_executable(apm-engine ${cli_srcs})
 # OpenImageIO and nanoflann only for their version macros (--version).
 target_include_directories(apm-engine PRIVATE ${NANOFLANN_INCLUDE_DIR})
-target_link_libraries(apm-engine PRIVATE apm_render apm_log CLI11::CLI11 fmt::fmt
+target_link_libraries(apm-engine PRIVATE apm_job apm_log CLI11::CLI11 fmt::fmt
                       PkgConfig::OIIO)
-target_compile_definitions(apm-engine PRIVATE APM_VERSION="${PROJECT_VERSION}")
 target_compile_options(apm-engine PRIVATE -Wall -Wextra)
-install(TARGETS apm-engine)
+install(TARGETS apm-engine COMPONENT cli)
+
+if(APM_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()

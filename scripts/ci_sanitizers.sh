@@ -10,7 +10,7 @@ flags="-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recove
 if [ ! -f build-asan/CMakeCache.txt ]; then
     cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DAPM_BUILD_VIEWER=OFF \
         -DCMAKE_C_FLAGS="$flags" -DCMAKE_CXX_FLAGS="$flags" \
-        -DAPM_PYTHON="$PWD/.venv/bin/python" >/dev/null
+        -DAPM_PYTHON="$PWD/.venv/bin/python" -DAPM_BUILD_PYTHON=OFF >/dev/null
 fi
 cmake --build build-asan -j "$(nproc)" --target scene_tests photon_tests output_tests \
     render_tests 2>&1 | grep -vE '^\[ *[0-9]+%\]|^-- ' || true
@@ -23,5 +23,5 @@ test "${PIPESTATUS[0]}" -eq 0
 export ASAN_OPTIONS=detect_leaks=1
 export LSAN_OPTIONS="suppressions=$PWD/scripts/ci_lsan_suppressions.txt:print_suppressions=0"
 export UBSAN_OPTIONS=print_stacktrace=1
-# The pyopencl suite runs its own interpreter, not these builds.
-ctest --test-dir build-asan --output-on-failure -j2 -E '^pytest_kernels$'
+# The pytest suites and the Python module run in an interpreter without the sanitizers.
+ctest --test-dir build-asan --output-on-failure -j2 -E '^pytest_kernels$' -LE python

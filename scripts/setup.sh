@@ -22,7 +22,7 @@ packages=(
     libembree-dev libnanoflann-dev libopenimageio-dev openimageio-tools libyaml-cpp-dev
     libglfw3-dev libimgui-dev libstb-dev libgtest-dev xvfb xauth libgl1-mesa-dri
     libcli11-dev nlohmann-json3-dev libfmt-dev libtinyobjloader-dev clang-format
-    libspdlog-dev libtbb-dev clang time libssl-dev
+    libspdlog-dev libtbb-dev clang time libssl-dev pybind11-dev
 )
 ((bench)) && packages+=(libllvm19)
 missing=()
@@ -50,10 +50,13 @@ if ((bench)) && ! .venv/bin/python -c "import mitsuba" 2>/dev/null; then
     .venv/bin/pip install -q --disable-pip-version-check -r python/requirements-bench.txt
 fi
 
-# Make python/apm importable from the venv (python -m apm.table1, the tests).
+# Make the apm package importable from the venv (python -m apm.table1, the tests, the
+# Python API of docs/PYTHON.md): python/apm, and the build's compiled apm._engine in
+# build/python/apm (python/apm/__init__.py joins the two).
 site=$(.venv/bin/python -c "import sysconfig; print(sysconfig.get_paths()['purelib'])")
-[ -f "$site/apm.pth" ] && [ "$(cat "$site/apm.pth")" = "$PWD/python" ] ||
-    echo "$PWD/python" >"$site/apm.pth"
+pth=$(printf '%s\n%s' "$PWD/python" "$PWD/build/python")
+[ -f "$site/apm.pth" ] && [ "$(cat "$site/apm.pth")" = "$pth" ] ||
+    echo "$pth" >"$site/apm.pth"
 
 jobs=$(nproc)
 if [ ! -f build/CMakeCache.txt ]; then

@@ -36,10 +36,25 @@ apm_test(render PkgConfig::OIIO apm_test_kernels)
 add_dependencies(render_tests apm-engine)  # render_test_cli runs it
 
 # The pyopencl kernel tests, run with the project venv's interpreter.
-set(APM_PYTHON "${PROJECT_SOURCE_DIR}/.venv/bin/python" CACHE FILEPATH
-    "Python with pyopencl, numpy and pytest")
 add_test(NAME pytest_kernels
          COMMAND ${APM_PYTHON} -m pytest -q ${PROJECT_SOURCE_DIR}/python/tests
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+# The Python API's tests (test_engine_api.py) import this build's apm._engine, from
+# build/python/apm (engine/python), and fail if it is missing.
+if(APM_BUILD_PYTHON)
+  set(APM_PYTEST_MODULE
+      "PYTHONPATH=${PROJECT_SOURCE_DIR}/python:${CMAKE_BINARY_DIR}/python;APM_REQUIRE_ENGINE_MODULE=1")
+endif()
 set_tests_properties(pytest_kernels PROPERTIES TIMEOUT 1200
-    ENVIRONMENT "APM_ENGINE_EXE=$<TARGET_FILE:apm-engine>;POCL_CACHE_DIR=${APM_POCL_CACHE};PYOPENCL_NO_CACHE=1")
+    ENVIRONMENT "APM_ENGINE_EXE=$<TARGET_FILE:apm-engine>;POCL_CACHE_DIR=${APM_POCL_CACHE};PYOPENCL_NO_CACHE=1;${APM_PYTEST_MODULE}")
+
+# `pip install .` into a fresh venv, then import and render (docs/PYTHON.md); alone:
+# ctest --test-dir build -L pip. Its scikit-build-core build folder persists in
+# build/pip-test/ and compiles through ccache when there is one.
+if(APM_BUILD_PYTHON)
+  add_test(NAME pip_install
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pip_install_test.sh ${PROJECT_SOURCE_DIR}
+                   ${CMAKE_BINARY_DIR}/pip-test ${APM_PYTHON})
+  set_tests_properties(pip_install PROPERTIES TIMEOUT 1200 LABELS "pip;python"
+      ENVIRONMENT "POCL_CACHE_DIR=${APM_POCL_CACHE}")
+endif()

@@ -9,7 +9,7 @@ find_package(OpenGL REQUIRED)
 file(GLOB core_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp)
 add_library(apm_viewer_core STATIC ${core_srcs})
 target_include_directories(apm_viewer_core PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(apm_viewer_core PUBLIC apm_render apm_output nlohmann_json::nlohmann_json
+target_link_libraries(apm_viewer_core PUBLIC apm_job apm_output nlohmann_json::nlohmann_json
                       CLI11::CLI11 Threads::Threads PRIVATE PkgConfig::OIIO fmt::fmt)
 target_compile_options(apm_viewer_core PRIVATE -Wall -Wextra)
 

@@ -7,24 +7,20 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
-#include <chrono>
 #include <cstdio>
 #include <cstdlib>
-#include <filesystem>
 #include <iostream>
 
 #include "engine/cl/cl_context.h"
 #include "engine/cli/progress.h"
 #include "engine/cli/signals.h"
 #include "engine/cli/version.h"
+#include "engine/job/render_job.h"
 #include "engine/log/logging.h"
-#include "engine/output/metrics.h"
-#include "engine/output/output_set.h"
 #include "engine/output/writers.h"
 #include "engine/render/cancel.h"
 #include "engine/render/compile.h"
 #include "engine/render/render_plan.h"
-#include "engine/render/renderer.h"
 #include "engine/render/resource_plan.h"
 #include "engine/scene/scene.h"
 
@@ -46,37 +42,9 @@ apm::Scene load(const CommonArgs& a, std::vector<apm::Override> overrides = {}) 
     return apm::load_scene(a.scene, overrides);
 }
 
-// The resource plan of `scene`; throws (one "error:" line) when its memory does not
-// fit --max-memory or the memory available, before any file, device or photon work.
-apm::ResourceEstimate check_resources(const apm::Scene& scene, uint64_t max_memory) {
-    const apm::RenderPlan plan = apm::make_plan(scene);
-    apm::ResourceEstimate need = apm::estimate_resources(plan, scene);
-    const double limit = max_memory ? double(max_memory) : apm::available_memory_bytes();
-    if (auto refusal = apm::memory_refusal(need, limit, max_memory != 0))
-        throw std::runtime_error(*refusal);
-    if (auto slow = apm::work_warning(need, plan)) spdlog::warn("{}", *slow);
-    return need;
-}
-
 // What `render` writes (docs/OUTPUTS.md): the images named by -o, and beside the
 // first of them its stats and, on request, its photons.
-struct OutputArgs {
-    std::vector<std::string> images{"out/render.exr"};
-    std::string layers = "all";
-    bool stats = true;
-    bool dump_photons = false;
-};
-
-// Like `mkdir -p`: a missing output folder is created (before any work is done).
-void prepare_folder(const std::string& path) {
-    std::filesystem::path dir = std::filesystem::path(path).parent_path();
-    std::error_code ec;
-    if (!dir.empty() && !std::filesystem::is_directory(dir) &&
-        !std::filesystem::create_directories(dir, ec))
-        throw apm::OutputError(fmt::format("cannot create folder {}: {}", dir.string(),
-                                           ec ? ec.message() : "a file is in the way"));
-    apm::check_writable(path);
-}
+using OutputArgs = apm::OutputSpec;
 
 // Progressive rendering on the command line (docs/OUTPUTS.md, "Progressive renders").
 struct ProgressiveArgs {
@@ -87,145 +55,28 @@ struct ProgressiveArgs {
     std::string reference;  // --reference R.exr for --target-relmse
 };
 
-// Writes whole output sets of a render: every file to its temporary, the stats naming
-// the others' SHA-256 (a mixed set shows), then all renamed together.
-struct OutputWriter {
-    const OutputArgs& o;
-    const std::vector<apm::ImageFormat>& formats;
-    const apm::OutputPaths& side;
-    apm::ExrContents& exr;
-    const apm::Scene& scene;
-
-    struct Set {
-        apm::OutputSet files;  // in the order of its renames, the stats last
-        std::vector<const apm::AtomicFile*> images;
-        const apm::AtomicFile* photons = nullptr;
-        const apm::AtomicFile* stats = nullptr;
-    };
-    // Throws OutputError when a name is given twice.
-    std::unique_ptr<Set> make_set() const {
-        auto set = std::make_unique<Set>();
-        for (const std::string& image : o.images)
-            set->images.push_back(&set->files.add(image));
-        if (o.dump_photons) set->photons = &set->files.add(side.photons);
-        if (o.stats) set->stats = &set->files.add(side.stats);
-        return set;
-    }
-
-    // `interruptible`: a signal before the renames abandons the set (the previous one
-    // stays); false once the render has already stopped for one.
-    void write(const apm::RenderResult& r, bool interruptible) const {
-        auto check = [&] {
-            if (interruptible) apm::cli::throw_if_interrupted();
-        };
-        auto t = std::chrono::steady_clock::now();
-        std::unique_ptr<Set> set = make_set();
-        exr.strings = {{"apm:version", APM_VERSION},
-                       {"apm:settings", r.stats["settings"].dump()},
-                       {"apm:plan", r.stats["plan"].dump()}};
-        exr.camera = r.camera;
-        for (size_t i = 0; i < set->images.size(); ++i) {
-            check();
-            if (formats[i] == apm::ImageFormat::exr)
-                apm::write_exr(*set->images[i], r.frame, exr);
-            else
-                apm::write_preview(*set->images[i], formats[i], r.frame,
-                                   scene.output.exposure);
-        }
-        check();
-        if (set->photons)
-            apm::write_photon_dump(*set->photons, r.caustic_photons, r.global_photons);
-        if (set->stats) {
-            nlohmann::json stats = r.stats;
-            stats["outputs"] = set->files.manifest(
-                std::filesystem::path(side.stats).parent_path().string());
-            double output_s =
-                std::chrono::duration<double>(std::chrono::steady_clock::now() - t)
-                    .count();
-            stats["time_s"]["output"] = output_s;
-            // A checkpoint's stats have no total yet: the time of its passes so far.
-            stats["time_s"]["total"] = stats["time_s"].value("total", 0.0) + output_s;
-            apm::write_json(*set->stats, stats);
-        }
-        check();
-        set->files
-            .commit();  // from here on a signal changes nothing: the new set is whole
-    }
-};
-
 int cmd_render(const CommonArgs& a, const OutputArgs& o, const ProgressiveArgs& p,
                bool quiet, int threads) {
     // Every output name is checked before the scene is even read.
-    std::vector<apm::ImageFormat> formats;
-    for (const std::string& image : o.images) {
-        apm::check_destination(image);
-        formats.push_back(apm::image_format(image));
-    }
-    const apm::OutputPaths side = apm::OutputPaths::from_image(o.images.front());
-    std::vector<std::string> files = o.images;
-    if (o.stats) files.push_back(side.stats);
-    if (o.dump_photons) files.push_back(side.photons);
-    for (const std::string& f : files) apm::check_destination(f);
-    apm::ExrContents exr;
-    exr.layers = apm::select_layers(o.layers);  // validated by the option's check
-    std::vector<apm::Override> progressive;
-    // A target error alone runs passes until it is reached.
-    const int passes = p.passes > 0                        ? p.passes
-                       : p.target_relmse > 0 && p.time < 0 ? 1000000
-                                                           : 0;
-    if (passes > 0) progressive.push_back({"progressive.passes", std::to_string(passes)});
-    if (p.time >= 0)
-        progressive.push_back({"progressive.time", fmt::format("{}", p.time)});
-    apm::Scene scene = load(a, progressive);
-    std::optional<apm::RgbImage> target;  // --target-relmse's reference
-    if (!p.reference.empty()) {
-        target = apm::read_rgb(p.reference);
-        if (target->width != scene.width || target->height != scene.height)
-            throw apm::OutputError(
-                fmt::format("--reference {} is {} x {}, the render {} x {}", p.reference,
-                            target->width, target->height, scene.width, scene.height));
-    }
-    const apm::ResourceEstimate need = check_resources(scene, a.max_memory);
-    int stale = 0;
-    for (const std::string& f : files) {
-        prepare_folder(f);
-        stale += apm::remove_stale_temporaries(f);
-    }
-    if (stale > 0)
-        spdlog::info("removed {} temporaries of an earlier render that was killed",
-                     stale);
-    // A name given twice fails here, before the render.
-    { OutputWriter{o, formats, side, exr, scene}.make_set(); }
-
-    const apm::RenderPlan plan = apm::make_plan(scene, threads);
-    for (const auto& w : plan.warnings) spdlog::warn("{}", w);
+    const apm::OutputWriter writer(o);
+    apm::Scene scene =
+        load(a, apm::progressive_overrides(p.passes, p.time, p.target_relmse));
     apm::cli::ProgressLine bar(!quiet && isatty(STDERR_FILENO));
-    bar.set_work(apm::stage_costs(need.work));
-    bar.update(-1, "device");
-    apm::ClContext cl(a.device);
-    apm::cli::throw_if_interrupted();
-    OutputWriter writer{o, formats, side, exr, scene};
-    apm::PassCallback on_pass = [&](const apm::RenderResult& mean, int passes) {
-        if (p.checkpoint_every > 0 && passes % p.checkpoint_every == 0) {
-            bar.update(-1, "checkpoint");
-            // Not interruptible: a signal now stops the next pass, and the mean of the
-            // passes so far is written after it (the checkpoint is short).
-            writer.write(mean, false);
-        }
-        return target &&
-               apm::relative_mse(mean.frame.beauty, target->rgb) < p.target_relmse;
+    apm::JobHooks hooks;
+    hooks.progress = [&](double f, const char* stage) {
+        apm::cli::throw_if_interrupted();
+        bar.update(f, stage);
     };
-    apm::RenderResult r = apm::render(
-        scene, plan, cl,
-        [&](double f, const char* stage) {
-            apm::cli::throw_if_interrupted();
-            bar.update(f, stage);
-        },
-        on_pass);
-    bar.update(-1, "output");
-    for (const auto& w : apm::cap_warnings(r.stats)) spdlog::warn("{}", w);
-    // An interrupted progressive render still writes the mean of its complete passes.
-    writer.write(r, !r.interrupted);
+    hooks.stage = [&](const char* stage) { bar.update(-1, stage); };
+    hooks.planned = [&](const apm::ResourceEstimate& need) {
+        bar.set_work(apm::stage_costs(need.work));
+    };
+    hooks.check = apm::cli::throw_if_interrupted;
+    const apm::JobSettings settings{threads,
+                                    a.max_memory,
+                                    a.device,
+                                    {p.checkpoint_every, p.target_relmse, p.reference}};
+    apm::RenderResult r = apm::run_render_job(scene, settings, &writer, hooks);
     bar.clear();
     const auto& s = r.stats;
     if (r.interrupted) {
@@ -240,7 +91,7 @@ int cmd_render(const CommonArgs& a, const OutputArgs& o, const ProgressiveArgs& 
         s["mode"].get<std::string>(), s["device"].get<std::string>(), scene.width,
         scene.height, s["photons"]["caustic"]["stored"].get<long long>(),
         s["photons"]["global"]["stored"].get<long long>(),
-        s["time_s"]["total"].get<double>(), fmt::join(files, ", "));
+        s["time_s"]["total"].get<double>(), fmt::join(writer.files(), ", "));
     return 0;
 }
 

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/cl/cl_context.h"
+#include "engine/job/render_job.h"
 
 namespace apm::cli {
 
@@ -32,7 +33,7 @@ std::string version_text() {
         "fmt        {}.{}.{}\n"
         "json       {}.{}.{}\n"
         "cli11      {}\n",
-        APM_VERSION, device, RTC_VERSION_STRING, OIIO_VERSION_STRING,
+        engine_version(), device, RTC_VERSION_STRING, OIIO_VERSION_STRING,
         NANOFLANN_VERSION >> 8, (NANOFLANN_VERSION >> 4) & 0xf, NANOFLANN_VERSION & 0xf,
         TBB_VERSION_STRING, SPDLOG_VER_MAJOR, SPDLOG_VER_MINOR, SPDLOG_VER_PATCH,
         FMT_VERSION / 10000, FMT_VERSION / 100 % 100, FMT_VERSION % 100,

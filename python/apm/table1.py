@@ -21,36 +21,38 @@ import argparse
 import datetime
 import hashlib
 import json
-import subprocess
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from apm import metrics
+import apm
+from apm import _engine, metrics
 
 ROOT = Path(__file__).resolve().parents[2]
 
-# (key, label, paper's figure, engine arguments)
+# A render's settings: apm.render's keywords (mode, seed, ...) and "sets", its overrides
+# by dotted path (the command line's --mode, --seed and --set).
+# (key, label, paper's figure, settings)
 CONFIGS = [
-    ("conventional", "conventional", "Fig. 5", ["--mode", "conventional"]),
+    ("conventional", "conventional", "Fig. 5", dict(mode="conventional")),
     ("ad_photons", "AD in photon tracing only", "Fig. 6",
-     ["--mode", "adaptive", "--set", "adaptive.light=false", "--set", "adaptive.aa=false"]),
+     dict(mode="adaptive", sets={"adaptive.light": False, "adaptive.aa": False})),
     ("ad_light", "AD for the area light only", "Fig. 7",
-     ["--mode", "adaptive", "--set", "adaptive.photons=false", "--set", "adaptive.aa=false"]),
+     dict(mode="adaptive", sets={"adaptive.photons": False, "adaptive.aa": False})),
     ("ad_photons_light", "AD in photon tracing + area light", "",
-     ["--mode", "adaptive", "--set", "adaptive.aa=false"]),
-    ("ad_all", "AD everywhere", "Fig. 8", ["--mode", "adaptive"]),
+     dict(mode="adaptive", sets={"adaptive.aa": False})),
+    ("ad_all", "AD everywhere", "Fig. 8", dict(mode="adaptive")),
 ]
 # The paper's columns keep its estimate of indirect light whatever the scene's default.
-PAPER_INDIRECT = ["--set", "indirect=direct"]
-CONFIGS = [(k, label, fig, args + PAPER_INDIRECT) for k, label, fig, args in CONFIGS]
+CONFIGS = [(k, label, fig, dict(s, sets={**s.get("sets", {}), "indirect": "direct"}))
+           for k, label, fig, s in CONFIGS]
 # Beyond the paper: its adaptive method with the dual-number irradiance cache for
 # indirect light (docs/METHOD.md §9).
 EXTRA_CONFIGS = [
     ("ad_all_cache", "AD everywhere + cache", "",
-     ["--mode", "adaptive", "--set", "indirect=final_gather", "--set", "final_gather.cache=true"]),
+     dict(mode="adaptive", sets={"indirect": "final_gather", "final_gather.cache": True})),
 ]
 ALL_CONFIGS = CONFIGS + EXTRA_CONFIGS
 
@@ -75,36 +77,50 @@ class Run:
     image: np.ndarray = field(repr=False, default=None)
 
 
-def engine_path(arg: str | None) -> Path:
-    path = Path(arg) if arg else ROOT / "build" / "engine" / "apm-engine"
-    if not path.is_file():
-        sys.exit(f"error: {path} not found (run bash scripts/setup.sh)")
-    return path
-
-
-def render(engine: Path, scene: str, out: Path, args: list[str], sets: list[str]) -> Run:
-    # The PNG beside the EXR is the thumbnails' source (tone-mapped by the engine).
-    cmd = [str(engine), "render", scene, "-o", str(out), "-o", str(out.with_suffix(".png")),
-           "--quiet"]
+def parse_sets(sets: list[str]) -> dict[str, str]:
+    """--set KEY.PATH=VALUE options as overrides."""
+    out = {}
     for s in sets:
-        cmd += ["--set", s]
-    cmd += args
-    result = subprocess.run(cmd, capture_output=True, text=True)
-    if result.returncode != 0:
-        sys.exit(f"error: {' '.join(cmd)} failed:\n{result.stderr.strip()}")
-    stats = json.loads(out.with_suffix(".stats.json").read_text())
-    return Run(out.stem, out, stats, metrics.read_rgb(out))
+        key, eq, value = s.partition("=")
+        if not eq:
+            sys.exit(f"error: --set {s}: expected KEY.PATH=VALUE, e.g. image.width=150")
+        out[key.strip()] = value
+    return out
 
 
-def reference_args(spp: int) -> list[str]:
+def render(scene: str, out: Path, settings: dict, sets: dict[str, str]) -> Run:
+    """One render in-process (apm.render, the command line's path), written as
+    ``apm-engine render SCENE -o OUT.exr -o OUT.png`` writes it: the PNG beside the EXR is
+    the thumbnails' source (tone-mapped by the engine)."""
+    settings = dict(settings)
+    try:
+        loaded = apm.load(scene, {**sets, **settings.pop("sets", {})})
+        result = apm.render(loaded, **settings)
+        result.write(out, out.with_suffix(".png"))
+    except (apm.SceneError, OSError, RuntimeError) as err:
+        sys.exit(f"error: {scene} ({settings}): {err}")
+    return Run(out.stem, out, result.stats, metrics.read_rgb(out))
+
+
+def reference_settings(spp: int) -> dict:
     """The unbiased path tracer at `spp` samples per pixel, its own seed."""
-    return ["--mode", "reference", "--seed", "1000", "--set", f"sampling.spp={spp}"]
+    return dict(mode="reference", seed=1000, sets={"sampling.spp": spp})
 
 
-def reference_key(scene: str, sets: list[str], ref_args: list[str]) -> str:
+def describe(settings: dict) -> str:
+    """Settings as the command line's options, for the report."""
+    words = [f"--mode {settings['mode']}"] if "mode" in settings else []
+    if "seed" in settings:
+        words.append(f"--seed {settings['seed']}")
+    words += [f"--set {k}={json.dumps(v) if not isinstance(v, str) else v}"
+              for k, v in settings.get("sets", {}).items()]
+    return " ".join(words)
+
+
+def reference_key(scene: str, sets: dict[str, str], ref: dict) -> str:
     """The reference's cache key: the engine's version, the scene and every setting."""
-    version = subprocess.run([str(ENGINE), "--version"], capture_output=True, text=True).stdout
-    text = "\0".join([version, Path(scene).read_text(), json.dumps(sets + ref_args)])
+    text = "\0".join([_engine.version(), Path(scene).read_text(),
+                      json.dumps([sets, ref], sort_keys=True)])
     return hashlib.sha256(text.encode()).hexdigest()[:12]
 
 
@@ -134,7 +150,7 @@ def fmt_time(v) -> str:
     return "–" if v is None else (f"{v:,.0f}" if v >= 100 else f"{v:.2f}")
 
 
-def scene_report(scene: str, runs: dict[str, Run], noise: Run, ref: Run, ref_args: list[str],
+def scene_report(scene: str, runs: dict[str, Run], noise: Run, ref: Run, ref_settings: dict,
                  images: Path, doc_dir: Path, is_paper_scene: bool) -> list[str]:
     name = Path(scene).stem
     conv = runs["conventional"]
@@ -199,7 +215,7 @@ def scene_report(scene: str, runs: dict[str, Run], noise: Run, ref: Run, ref_arg
     # ---- Image quality ----
     floor_flip = metrics.mean_flip(noise.image, conv.image)[0]
     floor_rel = metrics.relative_mse(noise.image, conv.image)
-    lines += ["Image quality. Reference: the unbiased path tracer, " + " ".join(ref_args)
+    lines += ["Image quality. Reference: the unbiased path tracer, " + describe(ref_settings)
               + f" (cached); its own noise adds about {reference_noise(ref):.5f} to every "
               "relMSE below. Relative MSE is mean((x − r)² / (r² + 0.01)); FLIP is NVIDIA's "
               "HDR-FLIP (flip-evaluator).", "",
@@ -260,11 +276,7 @@ def scene_report(scene: str, runs: dict[str, Run], noise: Run, ref: Run, ref_arg
     return lines
 
 
-ENGINE: Path = Path()
-
-
 def main(argv: list[str] | None = None) -> int:
-    global ENGINE
     parser = argparse.ArgumentParser(prog=".venv/bin/python -m apm.table1", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--scene", action="append",
@@ -274,13 +286,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", default="out/table1", help="folder for the renders")
     parser.add_argument("--doc", help="the report to write (default OUT/TABLE1.md; "
                                       "docs/TABLE1.md is the committed one)")
-    parser.add_argument("--engine", help="apm-engine binary (default build/engine/apm-engine)")
     parser.add_argument("--reference-spp", type=int, default=1024,
                         help="samples per pixel of the path-traced reference (default 1024)")
     parser.add_argument("--fresh-reference", action="store_true",
                         help="re-render the reference even if cached")
     args = parser.parse_args(argv)
-    ENGINE = engine_path(args.engine)
+    sets = parse_sets(args.set)
     scenes = args.scene or ["scenes/cornell.yaml", "scenes/many_spheres.yaml"]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -299,12 +310,12 @@ def main(argv: list[str] | None = None) -> int:
     for scene in scenes:
         name = Path(scene).stem
         print(f"table1: {scene}", file=sys.stderr)
-        ref_args = reference_args(args.reference_spp)
-        key = reference_key(scene, args.set, ref_args)
+        ref_settings = reference_settings(args.reference_spp)
+        key = reference_key(scene, sets, ref_settings)
         ref_exr = out / f"{name}_reference_{key}.exr"
         if args.fresh_reference or not (ref_exr.is_file() and ref_exr.with_suffix(".png").is_file()):
             print("table1:   reference (cached afterwards)", file=sys.stderr)
-            ref = render(ENGINE, scene, ref_exr, ref_args, args.set)
+            ref = render(scene, ref_exr, ref_settings, sets)
         else:
             ref = Run("reference", ref_exr, json.loads(ref_exr.with_suffix(".stats.json").read_text()),
                       metrics.read_rgb(ref_exr))
@@ -313,11 +324,11 @@ def main(argv: list[str] | None = None) -> int:
             print(f"table1:   {k}", file=sys.stderr)
             # PoCL compiles each kernel for its launch sizes on the first launch and
             # caches it on disk: an untimed first render keeps that out of the times.
-            render(ENGINE, scene, out / f"{name}_{k}_warmup.exr", extra + ["--seed", "1"], args.set)
-            runs[k] = render(ENGINE, scene, out / f"{name}_{k}.exr", extra + ["--seed", "1"], args.set)
-        noise = render(ENGINE, scene, out / f"{name}_conventional_seed2.exr",
-                       ["--mode", "conventional", "--seed", "2"], args.set)
-        lines += scene_report(scene, runs, noise, ref, ref_args, images, doc.parent,
+            render(scene, out / f"{name}_{k}_warmup.exr", dict(extra, seed=1), sets)
+            runs[k] = render(scene, out / f"{name}_{k}.exr", dict(extra, seed=1), sets)
+        noise = render(scene, out / f"{name}_conventional_seed2.exr",
+                       dict(mode="conventional", seed=2), sets)
+        lines += scene_report(scene, runs, noise, ref, ref_settings, images, doc.parent,
                               is_paper_scene=name == "cornell")
     if notes.is_file():
         lines += [notes.read_text().rstrip(), ""]

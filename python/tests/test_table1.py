@@ -62,15 +62,19 @@ def test_exr_round_trip_and_compare_cli(tmp_path):
 
 
 def test_table1_end_to_end_tiny(tmp_path):
-    engine = os.environ.get("APM_ENGINE_EXE", str(ROOT / "build" / "engine" / "apm-engine"))
-    if not Path(engine).is_file():
-        pytest.skip("apm-engine not built")
+    # Table 1 renders in-process through apm.render (docs/PYTHON.md).
+    try:
+        import apm._engine  # noqa: F401
+    except ImportError:
+        if os.environ.get("APM_REQUIRE_ENGINE_MODULE"):
+            raise
+        pytest.skip("apm._engine not built")
     doc = tmp_path / "docs" / "TABLE1.md"
     sets = ["image.width=24", "image.height=36", "photons.global=4000", "photons.caustic=400",
             "adaptive.global=1000", "adaptive.caustic=100", "sampling.light_samples=4",
             "sampling.aa=2"]
     cmd = [sys.executable, "-m", "apm.table1", "--scene", str(ROOT / "scenes/cornell.yaml"),
-           "--engine", engine, "--out", str(tmp_path / "out"), "--doc", str(doc)]
+           "--out", str(tmp_path / "out"), "--doc", str(doc)]
     for s in sets:
         cmd += ["--set", s]
     run = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT / "python")

@@ -8,8 +8,8 @@
 #include <functional>
 #include <stdexcept>
 
+#include "engine/job/render_job.h"
 #include "engine/render/cancel.h"
-#include "engine/render/renderer.h"
 
 namespace apm::viewer {
 
@@ -304,15 +304,17 @@ void RenderJob::run(RenderRequest req) {
             }
             cl_ = std::make_unique<ClContext>();
         }
-        RenderOptions opt;
-        opt.threads = req.threads;
-        opt.progress = [this](double f, const char* stage) {
+        JobSettings settings;
+        settings.threads = req.threads;
+        JobHooks hooks;
+        hooks.progress = [this](double f, const char* stage) {
             if (cancel_) throw Interrupted();
             if (f >= 0) progress_ = f;  // < 0: a stage of unknown length
             std::lock_guard lock(mutex_);
             stage_ = stage;
         };
-        RenderResult r = render(scene, *cl_, opt);
+        // The command line's path (the resource check included), writing nothing.
+        RenderResult r = run_render_job(scene, settings, nullptr, hooks, cl_.get());
         data = render_data_from_result(std::move(r), req.label, req.scene_path);
     } catch (const Interrupted&) {
         error = "cancelled";

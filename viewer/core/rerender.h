@@ -1,6 +1,7 @@
 // Re-rendering from the viewer: the list of settings the panel offers (knobs), the
-// --set style overrides they make, and a job that runs apm::load_scene + apm::render
-// in-process on a worker thread while the UI keeps drawing.
+// --set style overrides they make, and a job that runs apm::load_scene and the engine's
+// render job (engine/job/render_job.h) in-process on a worker thread while the UI keeps
+// drawing.
 #pragma once
 
 #include <atomic>

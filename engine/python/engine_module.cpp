@@ -1,0 +1,232 @@
+// apm._engine: load, render and write through the engine's one entry point
+// (engine/job/render_job.h), in-process. python/apm/engine.py is the public API on top
+// (docs/PYTHON.md); this file converts, releases the GIL and maps errors.
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <cstdlib>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "engine/cl/cl_context.h"
+#include "engine/job/render_job.h"
+#include "engine/log/logging.h"
+#include "engine/output/layers.h"
+#include "engine/render/cancel.h"
+#include "engine/scene/scene.h"
+
+namespace py = pybind11;
+
+namespace {
+
+using Overrides = std::vector<std::pair<std::string, std::string>>;
+
+// A loaded scene and how it was loaded, so that render() can add overrides (mode,
+// seed, passes) and load it again through the same validation.
+struct PyScene {
+    std::string path;                 // a scene file, or
+    std::optional<std::string> text;  // YAML text (a dict as JSON) named `path`
+    Overrides overrides;
+    apm::Scene scene;
+};
+
+apm::Scene load_from(const PyScene& s, const Overrides& extra) {
+    std::vector<apm::Override> all;
+    for (const auto& [k, v] : s.overrides) all.push_back({k, v});
+    for (const auto& [k, v] : extra) all.push_back({k, v});
+    return s.text ? apm::load_scene_from_string(*s.text, s.path, all)
+                  : apm::load_scene(s.path, all);
+}
+
+// Raises apm.SceneError (python/apm/errors.py) with the location kept apart.
+[[noreturn]] void raise_scene_error(const apm::SceneError& e) {
+    py::object cls = py::module_::import("apm.errors").attr("SceneError");
+    py::object err =
+        cls(std::string(e.what()), e.file(), e.line(), e.column(), e.message());
+    PyErr_SetObject(cls.ptr(), err.ptr());
+    throw py::error_already_set();
+}
+
+template <class F>
+auto scene_errors(F f) {
+    try {
+        return f();
+    } catch (const apm::SceneError& e) {
+        raise_scene_error(e);
+    }
+}
+
+// One OpenCL context per device spec for the process: opening PoCL costs a second and
+// its kernel builds are cached per context. A render holds its context's lock. Never
+// freed: a context destroyed after PoCL's own exit handlers would crash the exit.
+struct Device {
+    std::unique_ptr<apm::ClContext> cl;
+    std::mutex lock;
+};
+Device& device(const std::string& spec, int threads) {
+    static std::mutex guard;
+    static auto* devices = new std::map<std::string, std::unique_ptr<Device>>;
+    std::lock_guard g(guard);
+    auto& d = (*devices)[spec];
+    if (!d) {
+        // PoCL reads this when the platform is first opened (as the command line sets
+        // it).
+        if (threads > 0 && devices->size() == 1)
+            setenv("POCL_MAX_PTHREAD_COUNT", std::to_string(threads).c_str(), 1);
+        auto fresh = std::make_unique<Device>();
+        fresh->cl = std::make_unique<apm::ClContext>(spec);
+        d = std::move(fresh);
+    }
+    return *d;
+}
+
+// A render's result, shared by the arrays that view its layers.
+struct PyRender {
+    std::shared_ptr<const apm::RenderResult> result;
+    float exposure = 0;  // the scene's, for PNG and JPEG previews
+};
+
+// A read-only buffer over one layer of a result (numpy.asarray makes it an array
+// without a copy; the array keeps this, and so the result, alive).
+struct LayerView {
+    std::shared_ptr<const apm::RenderResult> owner;
+    const float* data = nullptr;
+    std::vector<py::ssize_t> shape;
+};
+
+LayerView layer_view(const PyRender& r, const std::string& name) {
+    const apm::Frame& f = r.result->frame;
+    for (const apm::FrameLayer& layer : apm::kFrameLayers) {
+        if (name != layer.name) continue;
+        const std::vector<float>& v = f.*layer.data;
+        if (v.size() != size_t(f.width) * f.height * layer.channels)
+            throw py::key_error("layer " + name + " was not rendered");
+        LayerView view{r.result, v.data(), {f.height, f.width}};
+        if (layer.channels > 1) view.shape.push_back(layer.channels);
+        return view;
+    }
+    throw py::key_error("no layer " + name);
+}
+
+PyRender render(const PyScene& s, const Overrides& extra, int threads,
+                const std::string& device_spec, py::object progress) {
+    apm::Scene scene =
+        extra.empty() ? s.scene : scene_errors([&] { return load_from(s, extra); });
+    // The callback's exception (KeyboardInterrupt included): it cancels the render
+    // through apm::Interrupted and is raised again once the engine has unwound.
+    std::optional<py::error_already_set> error;
+    auto point = [&](double f, const char* stage, bool call) {
+        py::gil_scoped_acquire gil;
+        try {
+            if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+            if (call && !progress.is_none()) {
+                py::object fraction = py::none();  // a stage of unknown length
+                if (f >= 0) fraction = py::float_(f);
+                progress(fraction, stage);
+            }
+        } catch (py::error_already_set& e) {
+            error = std::move(e);
+            throw apm::Interrupted();
+        }
+    };
+    apm::JobHooks hooks;
+    hooks.progress = [&](double f, const char* stage) { point(f, stage, true); };
+    hooks.check = [&] { point(-1, "", false); };
+    apm::JobSettings settings;
+    settings.threads = threads;
+    auto result = std::make_shared<apm::RenderResult>();
+    {
+        py::gil_scoped_release release;
+        try {
+            Device& d = device(device_spec, threads);
+            std::lock_guard lock(d.lock);
+            *result = apm::run_render_job(scene, settings, nullptr, hooks, d.cl.get());
+        } catch (const apm::Interrupted&) {
+            if (!error) throw;
+        }
+    }
+    if (error) {
+        error->restore();
+        throw py::error_already_set();
+    }
+    return {std::move(result), scene.output.exposure};
+}
+
+void write(const PyRender& r, const std::vector<std::string>& images,
+           const std::string& layers, bool stats, bool dump_photons) {
+    const apm::OutputWriter writer({images, layers, stats, dump_photons});
+    py::gil_scoped_release release;
+    writer.prepare();
+    writer.write(*r.result, r.exposure);
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_engine, m) {
+    m.doc() = "apm-engine in-process (docs/PYTHON.md); use the apm package, not this.";
+    apm::log::init_logging("warning");  // the engine's warnings on stderr
+    py::register_exception<apm::OutputError>(m, "OutputError", PyExc_OSError);
+    py::register_exception<apm::ClError>(m, "ClError", PyExc_RuntimeError);
+    py::register_exception<apm::Interrupted>(m, "Interrupted", PyExc_RuntimeError);
+
+    py::class_<PyScene>(m, "Scene")
+        .def_property_readonly("path", [](const PyScene& s) { return s.path; })
+        .def_property_readonly("width", [](const PyScene& s) { return s.scene.width; })
+        .def_property_readonly("height", [](const PyScene& s) { return s.scene.height; })
+        .def_property_readonly("overrides", [](const PyScene& s) { return s.overrides; })
+        .def("settings_json", [](const PyScene& s) { return s.scene.settings.dump(); });
+    m.def(
+        "load_scene",
+        [](const std::string& path, std::optional<std::string> text,
+           const Overrides& overrides) {
+            PyScene s{path, std::move(text), overrides, {}};
+            s.scene = scene_errors([&] { return load_from(s, {}); });
+            return s;
+        },
+        py::arg("path"), py::arg("text"), py::arg("overrides"));
+
+    py::class_<LayerView>(m, "LayerView", py::buffer_protocol())
+        .def_buffer([](const LayerView& v) {
+            std::vector<py::ssize_t> strides(v.shape.size());
+            py::ssize_t stride = sizeof(float);
+            for (size_t i = v.shape.size(); i-- > 0;) {
+                strides[i] = stride;
+                stride *= v.shape[i];
+            }
+            return py::buffer_info(const_cast<float*>(v.data), sizeof(float),
+                                   py::format_descriptor<float>::format(),
+                                   py::ssize_t(v.shape.size()), v.shape, strides,
+                                   /*readonly=*/true);
+        });
+    py::class_<PyRender>(m, "Render")
+        .def("layer", &layer_view, py::arg("name"))
+        .def("stats_json", [](const PyRender& r) { return r.result->stats.dump(); })
+        .def_property_readonly("interrupted",
+                               [](const PyRender& r) { return r.result->interrupted; })
+        .def("write", &write, py::arg("images"), py::arg("layers"), py::arg("stats"),
+             py::arg("dump_photons"));
+    m.def("render", &render, py::arg("scene"), py::arg("overrides"), py::arg("threads"),
+          py::arg("device"), py::arg("progress"));
+    m.def(
+        "progressive_overrides",
+        [](int passes, double time) {
+            Overrides out;
+            for (auto& o : apm::progressive_overrides(passes, time))
+                out.emplace_back(o.path, o.value);
+            return out;
+        },
+        py::arg("passes"), py::arg("time"));
+    m.def("layer_names", [] {
+        std::vector<std::string> names;
+        for (const apm::FrameLayer& l : apm::kFrameLayers) names.push_back(l.name);
+        return names;
+    });
+    m.def("version", [] { return std::string(apm::engine_version()); });
+    m.def("check_device_spec",
+          [](const std::string& spec) { apm::check_device_spec(spec); });
+}

@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# pip_install (tests/CMakeLists.txt): `pip install SOURCE` into a fresh venv in WORK, then,
+# outside the source tree, import apm and render a small Cornell box with it.
+# Usage: pip_install_test.sh SOURCE WORK PYTHON
+set -euo pipefail
+src=$1 work=$2 python=$3
+mkdir -p "$work"
+rm -rf "$work/venv"
+"$python" -m venv "$work/venv"
+launcher=()
+if command -v ccache >/dev/null; then
+    launcher=(-Ccmake.define.CMAKE_CXX_COMPILER_LAUNCHER=ccache
+        -Ccmake.define.CMAKE_C_COMPILER_LAUNCHER=ccache)
+fi
+"$work/venv/bin/pip" install -q --disable-pip-version-check "$src" \
+    -Cbuild-dir="$work/build" "${launcher[@]}"
+cd "$work"
+"$work/venv/bin/python" - "$src/scenes/cornell.yaml" <<'PY'
+import sys
+from pathlib import Path
+
+import numpy as np
+
+import apm
+
+site = Path(sys.prefix).resolve()
+assert Path(apm.__file__).resolve().is_relative_to(site), apm.__file__
+assert Path(apm._engine.__file__).resolve().is_relative_to(site), apm._engine.__file__
+r = apm.render(apm.load(sys.argv[1], {"image.width": 30, "image.height": 45,
+                                      "photons.global": 5000, "photons.caustic": 1000}),
+               mode="conventional")
+assert r.image.shape == (45, 30, 3) and np.isfinite(r.image).all() and r.image.mean() > 0.01
+assert r.stats["image"] == {"width": 30, "height": 45}, r.stats["image"]
+r.write("out/pip.exr")
+assert Path("out/pip.stats.json").is_file()
+print(f"pip_install: apm {apm._engine.version()} from {apm.__file__}: rendered "
+      f"{r.image.shape[1]} x {r.image.shape[0]}, mean {r.image.mean():.4f}")
+PY
