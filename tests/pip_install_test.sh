@@ -7,13 +7,13 @@ src=$1 work=$2 python=$3
 mkdir -p "$work"
 rm -rf "$work/venv"
 "$python" -m venv "$work/venv"
-launcher=()
-if command -v ccache >/dev/null; then
-    launcher=(-Ccmake.define.CMAKE_CXX_COMPILER_LAUNCHER=ccache
-        -Ccmake.define.CMAKE_C_COMPILER_LAUNCHER=ccache)
+# Two compile jobs (the shared 2-core machine) and ccache, unless the caller sets them;
+# scikit-build-core passes CMAKE_ARGS on to CMake.
+export CMAKE_BUILD_PARALLEL_LEVEL=${CMAKE_BUILD_PARALLEL_LEVEL:-2}
+if [ -z "${CMAKE_ARGS:-}" ] && command -v ccache >/dev/null; then
+    export CMAKE_ARGS="-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache"
 fi
-"$work/venv/bin/pip" install -q --disable-pip-version-check "$src" \
-    -Cbuild-dir="$work/build" "${launcher[@]}"
+"$work/venv/bin/pip" install -q --disable-pip-version-check "$src" -Cbuild-dir="$work/build"
 cd "$work"
 "$work/venv/bin/python" - "$src/scenes/cornell.yaml" <<'PY'
 import sys

@@ -43,11 +43,11 @@ apm::Scene load_from(const PyScene& s, const Overrides& extra) {
                   : apm::load_scene(s.path, all);
 }
 
-// Raises apm.SceneError (python/apm/errors.py) with the location kept apart.
+// Raises apm.SceneError (python/apm/errors.py), which takes the location (file, line,
+// column) apart from the loader's message.
 [[noreturn]] void raise_scene_error(const apm::SceneError& e) {
     py::object cls = py::module_::import("apm.errors").attr("SceneError");
-    py::object err =
-        cls(std::string(e.what()), e.file(), e.line(), e.column(), e.message());
+    py::object err = cls.attr("from_message")(std::string(e.what()));
     PyErr_SetObject(cls.ptr(), err.ptr());
     throw py::error_already_set();
 }
@@ -157,8 +157,8 @@ PyRender render(const PyScene& s, const Overrides& extra, int threads,
     return {std::move(result), scene.output.exposure};
 }
 
-void write(const PyRender& r, const std::vector<std::string>& images,
-           const std::string& layers, bool stats, bool dump_photons) {
+void write_outputs(const PyRender& r, const std::vector<std::string>& images,
+                   const std::string& layers, bool stats, bool dump_photons) {
     const apm::OutputWriter writer({images, layers, stats, dump_photons});
     py::gil_scoped_release release;
     writer.prepare();
@@ -208,8 +208,8 @@ PYBIND11_MODULE(_engine, m) {
         .def("stats_json", [](const PyRender& r) { return r.result->stats.dump(); })
         .def_property_readonly("interrupted",
                                [](const PyRender& r) { return r.result->interrupted; })
-        .def("write", &write, py::arg("images"), py::arg("layers"), py::arg("stats"),
-             py::arg("dump_photons"));
+        .def("write", &write_outputs, py::arg("images"), py::arg("layers"),
+             py::arg("stats"), py::arg("dump_photons"));
     m.def("render", &render, py::arg("scene"), py::arg("overrides"), py::arg("threads"),
           py::arg("device"), py::arg("progress"));
     m.def(

@@ -60,7 +60,7 @@ struct Scan {
 
 Scan scan(std::string_view text, const std::string& origin) {
     auto fail = [&](size_t line, const std::string& message) {
-        throw SceneError(origin, int(line), 0, message);
+        throw SceneError(fmt::format("{}:{}: {}", origin, line, message));
     };
     // First pass: how many vertices of each kind (a face may name a later vertex).
     Counts total;

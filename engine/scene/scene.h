@@ -25,22 +25,9 @@ inline constexpr size_t kMaxEchoBytes = 80;  // of a value quoted in a message
 
 // Any problem with the user's input. what() is the whole message after "error: ",
 // e.g. "scenes/x.yaml:12:5: unknown key 'radus' in sphere".
-// Where the location is known, it is also kept apart (the Python module's SceneError
-// attributes): file, 1-based line and column (0 when unknown) and the message alone.
 class SceneError : public std::runtime_error {
   public:
     using std::runtime_error::runtime_error;
-    SceneError(std::string file, int line, int column, std::string message);
-    const std::string& file() const { return file_; }
-    int line() const { return line_; }
-    int column() const { return column_; }
-    // The message without the location ("unknown key 'radus' in sphere"); what()
-    // when no location was given.
-    std::string message() const { return message_.empty() ? what() : message_; }
-
-  private:
-    std::string file_, message_;
-    int line_ = 0, column_ = 0;
 };
 
 enum class MaterialType { Diffuse, Mirror, Dielectric, Phong };

@@ -570,8 +570,10 @@ class Reporter {
     }
 
     [[noreturn]] void fail_mark(const YAML::Mark& m, const std::string& message) const {
-        if (m.is_null() || m.line < 0) throw SceneError(origin_, 0, 0, message);
-        throw SceneError(origin_, m.line + 1, m.column + 1, message);
+        if (m.is_null() || m.line < 0)
+            throw SceneError(fmt::format("{}: {}", origin_, message));
+        throw SceneError(
+            fmt::format("{}:{}:{}: {}", origin_, m.line + 1, m.column + 1, message));
     }
 
     [[noreturn]] void fail_override(size_t i, const std::string& message) const {
@@ -1259,22 +1261,6 @@ const nlohmann::json& default_settings() {
     static const json defaults = Loader::settings_of(Scene{});
     return defaults;
 }
-
-namespace {
-std::string located(const std::string& file, int line, int column,
-                    const std::string& message) {
-    if (line <= 0) return fmt::format("{}: {}", file, message);
-    if (column <= 0) return fmt::format("{}:{}: {}", file, line, message);
-    return fmt::format("{}:{}:{}: {}", file, line, column, message);
-}
-}  // namespace
-
-SceneError::SceneError(std::string file, int line, int column, std::string message)
-    : std::runtime_error(located(file, line, column, message)),
-      file_(std::move(file)),
-      message_(std::move(message)),
-      line_(line),
-      column_(column) {}
 
 Override parse_override(const std::string& text) {
     const auto eq = text.find('=');

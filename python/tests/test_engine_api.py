@@ -54,6 +54,19 @@ def read_exr_channels(path: Path) -> dict[str, np.ndarray]:
     return {name: pixels[..., i] for i, name in enumerate(spec.channelnames)}
 
 
+def exr_header(path: Path) -> dict:
+    """The EXR's header attributes less DateTime (the second it was written)."""
+    import OpenImageIO as oiio
+
+    inp = oiio.ImageInput.open(str(path))
+    spec = inp.spec()
+    header = {a.name: spec.getattribute(a.name) for a in spec.extra_attribs}
+    inp.close()
+    header.pop("DateTime", None)
+    assert "apm:settings" in header  # the engine's own attributes are there
+    return header
+
+
 def beauty(exr: dict[str, np.ndarray]) -> np.ndarray:
     return np.stack([exr["R"], exr["G"], exr["B"]], axis=-1)
 
@@ -68,8 +81,8 @@ def without_times(stats: dict) -> dict:
     s = json.loads(json.dumps(stats))
     s.pop("time_s", None)
     s.pop("outputs", None)
-    if "progressive" in s:
-        s["progressive"].pop("pass_time_s", None)
+    for key in [k for k in s.get("progressive", {}) if "second" in k or "time" in k]:
+        del s["progressive"][key]  # the passes' durations
     return s
 
 
@@ -116,8 +129,12 @@ def test_stats_match_the_command_lines(same_render):
 def test_write_is_the_command_lines_output_set(same_render):
     tmp, stats, r = same_render
     r.write(tmp / "api.exr", tmp / "api.png")
-    # Byte for byte the same EXR (pixels, layers, header) and PNG preview.
-    assert sha256(tmp / "api.exr") == sha256(tmp / "cli.exr")
+    # The same EXR (every channel, every header attribute but the time it was written)
+    # and, byte for byte, the same PNG preview.
+    api, want = read_exr_channels(tmp / "api.exr"), read_exr_channels(tmp / "cli.exr")
+    assert list(api) == list(want)
+    assert all(np.array_equal(api[c], want[c]) for c in want)
+    assert exr_header(tmp / "api.exr") == exr_header(tmp / "cli.exr")
     assert sha256(tmp / "api.png") == sha256(tmp / "cli.png")
     written = json.loads((tmp / "api.stats.json").read_text())
     assert written["outputs"]["api.exr"]["sha256"] == sha256(tmp / "api.exr")
