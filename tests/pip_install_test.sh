@@ -22,10 +22,11 @@ from pathlib import Path
 import numpy as np
 
 import apm
+from apm import _engine
 
 site = Path(sys.prefix).resolve()
 assert Path(apm.__file__).resolve().is_relative_to(site), apm.__file__
-assert Path(apm._engine.__file__).resolve().is_relative_to(site), apm._engine.__file__
+assert Path(_engine.__file__).resolve().is_relative_to(site), _engine.__file__
 r = apm.render(apm.load(sys.argv[1], {"image.width": 30, "image.height": 45,
                                       "photons.global": 5000, "photons.caustic": 1000}),
                mode="conventional")
@@ -33,6 +34,6 @@ assert r.image.shape == (45, 30, 3) and np.isfinite(r.image).all() and r.image.m
 assert r.stats["image"] == {"width": 30, "height": 45}, r.stats["image"]
 r.write("out/pip.exr")
 assert Path("out/pip.stats.json").is_file()
-print(f"pip_install: apm {apm._engine.version()} from {apm.__file__}: rendered "
+print(f"pip_install: apm {_engine.version()} from {apm.__file__}: rendered "
       f"{r.image.shape[1]} x {r.image.shape[0]}, mean {r.image.mean():.4f}")
 PY

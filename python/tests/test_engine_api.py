@@ -224,6 +224,34 @@ def test_progress_reports_fractions_and_stages():
     assert any(isinstance(s, str) and s for _, s in seen)
 
 
+def test_the_gil_is_released_while_rendering():
+    """A Python thread that only counts runs between the progress points, while the
+    engine works: with the GIL held there, it could run only inside the callbacks."""
+    count, stop = 0, False
+
+    def spin():
+        nonlocal count
+        while not stop:
+            count += 1
+
+    gaps, last = [], []
+
+    def progress(fraction, stage):
+        now = count  # first thing: the counting done since the previous point's exit
+        if last:
+            gaps.append(now - last[0])
+        last[:] = [count]  # last thing before the engine goes on
+
+    thread = threading.Thread(target=spin)
+    thread.start()
+    try:
+        apm.render(apm.load(SCENE, SMALL), mode="conventional", progress=progress)
+    finally:
+        stop = True
+        thread.join()
+    assert len(gaps) >= 3 and sum(gaps) > 0, gaps
+
+
 def test_ctrl_c_cancels():
     def progress(fraction, stage):
         _thread.interrupt_main()  # what Ctrl-C does: SIGINT's flag for the main thread
