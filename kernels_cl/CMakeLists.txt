@@ -26,7 +26,6 @@ function(apm_embed_kernels target library)
             ${PROJECT_SOURCE_DIR}/python/apm/abi_header.py
     COMMENT "Embedding the ${library} OpenCL kernels")
   add_library(${target} STATIC ${outputs})
-  set_target_properties(${target} PROPERTIES POSITION_INDEPENDENT_CODE ON)  # engine/python
   target_include_directories(${target} PUBLIC ${PROJECT_SOURCE_DIR})
   if("WITH_ABI_TABLE" IN_LIST ARGN)
     target_include_directories(${target} PUBLIC ${generated})
