@@ -225,31 +225,34 @@ def test_progress_reports_fractions_and_stages():
 
 
 def test_the_gil_is_released_while_rendering():
-    """A Python thread that only counts runs between the progress points, while the
-    engine works: with the GIL held there, it could run only inside the callbacks."""
+    """A Python thread counts while the engine renders. The switch interval is so long
+    that the main thread never has to hand the GIL over: the counter moves during the
+    render only if the engine lets go of it."""
+    import sys
+    import time
+
+    scene = apm.load(SCENE, SMALL)
     count, stop = 0, False
 
-    def spin():
+    def count_up():
         nonlocal count
         while not stop:
             count += 1
+            time.sleep(0.001)  # hands the GIL back to the main thread at once
 
-    gaps, last = [], []
-
-    def progress(fraction, stage):
-        now = count  # first thing: the counting done since the previous point's exit
-        if last:
-            gaps.append(now - last[0])
-        last[:] = [count]  # last thing before the engine goes on
-
-    thread = threading.Thread(target=spin)
+    interval = sys.getswitchinterval()
+    thread = threading.Thread(target=count_up)
     thread.start()
     try:
-        apm.render(apm.load(SCENE, SMALL), mode="conventional", progress=progress)
+        sys.setswitchinterval(1000)
+        before = count
+        apm.render(scene, mode="conventional")
+        during = count - before
     finally:
+        sys.setswitchinterval(interval)
         stop = True
         thread.join()
-    assert len(gaps) >= 3 and sum(gaps) > 0, gaps
+    assert during > 0
 
 
 def test_ctrl_c_cancels():
