@@ -7,7 +7,7 @@ from apm.errors import SceneError
 
 
 @pytest.mark.parametrize("text, file, line, column, message", [
-    ("scenes/a b.yaml:12:5: unknown key 'radus' in sphere", "scenes/a b.yaml", 12, 5,
+    ("my scene.yaml:12:5: unknown key 'radus' in sphere", "my scene.yaml", 12, 5,
      "unknown key 'radus' in sphere"),
     ("meshes/m.obj:7: face index 9: out of range", "meshes/m.obj", 7, 0,
      "face index 9: out of range"),
