@@ -31,7 +31,7 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "python"))
 
 from apm.metrics import mean_flip, read_layer, read_rgb, relative_mse  # noqa: E402
-from apm.table1 import engine_identity  # noqa: E402
+from apm.identity import engine_identity  # noqa: E402
 
 ENGINE = ROOT / "build" / "engine" / "apm-engine"
 DIRECT = ["--set", "indirect=direct"]  # explicit: the paper's estimate, whatever the default
@@ -83,7 +83,9 @@ def run(scene: str, out: Path, args: list[str]) -> tuple[float, dict]:
 
 def reference(scene: str, out: Path, spp: int) -> tuple[np.ndarray, float]:
     args = ["--mode", "reference", "--seed", "1000", "--set", f"sampling.spp={spp}"]
-    key = hashlib.sha256("\0".join([engine_identity(ENGINE), Path(scene).read_text(),
+    version = subprocess.run([str(ENGINE), "--version"], capture_output=True,
+                             text=True).stdout
+    key = hashlib.sha256("\0".join([engine_identity(ENGINE, version), Path(scene).read_text(),
                                     json.dumps(args)]).encode()).hexdigest()[:12]
     exr = out / f"reference_{key}.exr"
     if not exr.is_file():
