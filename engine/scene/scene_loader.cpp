@@ -39,6 +39,7 @@
 #include "engine/scene/obj_mesh.h"
 #include "engine/scene/scene.h"
 #include "engine/scene/text.h"
+#include "engine/scene/transform.h"
 
 namespace apm {
 namespace {
@@ -150,13 +151,14 @@ constexpr Rule kPerfectSquare{[](double v) {
                               "a positive perfect square (1, 4, 9, 16, ...)"};
 
 template <class T>
-using Member =
-    std::variant<int T::*, uint32_t T::*, float T::*, Vec3 T::*, std::string T::*,
-                 bool T::*, Mode T::*, IndirectEstimator T::*, PhotonFilter T::*>;
+using Member = std::variant<int T::*, uint32_t T::*, float T::*, Vec3 T::*,
+                            std::string T::*, bool T::*, Mode T::*,
+                            IndirectEstimator T::*, PhotonFilter T::*, Transform T::*>;
 
 // One key of one section. The value's YAML type follows from the member's C++ type:
 // int / uint32_t: integer; float: number; Vec3: [x, y, z] (or a scalar if broadcast);
-// std::string: scalar text; bool: true/false; enums: one of the enum's names.
+// std::string: scalar text; bool: true/false; enums: one of the enum's names;
+// Transform: one step map or a list of them (Loader::transform_value).
 template <class T>
 struct Field {
     const char* key;
@@ -282,6 +284,7 @@ struct ShapeSpec {
     Vec3 scale{1.0f};
     float radius = 1;
     std::string material, name, file;
+    Transform transform;  // after the entry's own geometry keys
 };
 
 enum class ShapeKind { Sphere, Quad, Box, Mesh };
@@ -301,20 +304,23 @@ Field<T> required(const char* key, M T::*member, Rule rule = kCoordinate) {
 const Field<ShapeSpec> kShapeMaterial{
     .key = "material", .member = &ShapeSpec::material, .required = true};
 const Field<ShapeSpec> kShapeName{.key = "name", .member = &ShapeSpec::name};
+const Field<ShapeSpec> kShapeTransform{.key = "transform",
+                                       .member = &ShapeSpec::transform};
 
 const std::vector<ShapeType> kShapeTypes = {
     {"sphere",
      ShapeKind::Sphere,
      {required("center", &ShapeSpec::center),
-      required("radius", &ShapeSpec::radius, kLength), kShapeMaterial, kShapeName}},
+      required("radius", &ShapeSpec::radius, kLength), kShapeMaterial, kShapeName,
+      kShapeTransform}},
     {"quad",
      ShapeKind::Quad,
      {required("corner", &ShapeSpec::corner), required("edge1", &ShapeSpec::edge1),
-      required("edge2", &ShapeSpec::edge2), kShapeMaterial, kShapeName}},
+      required("edge2", &ShapeSpec::edge2), kShapeMaterial, kShapeName, kShapeTransform}},
     {"box",
      ShapeKind::Box,
      {required("min", &ShapeSpec::min), required("max", &ShapeSpec::max), kShapeMaterial,
-      kShapeName}},
+      kShapeName, kShapeTransform}},
     {"mesh",
      ShapeKind::Mesh,
      {required("file", &ShapeSpec::file, kAny),
@@ -322,7 +328,8 @@ const std::vector<ShapeType> kShapeTypes = {
       // Positive only: a mirroring scale would silently flip the triangles' winding.
       {.key = "scale", .member = &ShapeSpec::scale, .rule = kLength, .broadcast = true},
       kShapeMaterial,
-      kShapeName}},
+      kShapeName,
+      kShapeTransform}},
 };
 
 struct LightSpec {
@@ -701,6 +708,16 @@ class Loader {
                       long long lo, long long hi) const;
     Vec3 vec3(const YAML::Node& n, const std::string& label, Rule rule,
               bool broadcast) const;
+    Vec3d vec3d(const YAML::Node& n, const std::string& label, Rule rule,
+                bool broadcast) const;
+    Transform transform_value(const YAML::Node& n, const std::string& label) const;
+    // transform_value into `out`, out of line: inlined into read_value<T>, GCC would
+    // warn about the (never used) Transform member of every other T.
+    [[gnu::noinline]] void read_transform(const YAML::Node& n, const std::string& label,
+                                          Transform& out) const {
+        out = transform_value(n, label);
+    }
+    Transform transform_step(const YAML::Node& n, const std::string& label) const;
     std::string text(const YAML::Node& n, const std::string& label) const;
     template <class E>
     E choice(const YAML::Node& n, const std::string& label) const;
@@ -727,6 +744,9 @@ class Loader {
     const auto& find_type(const YAML::Node& t, std::string_view what,
                           const Table& types) const;
     int material_index(const YAML::Node& ref) const;
+    Vec3 placed(const Vec3d& v, const YAML::Node& at, std::string_view what) const;
+    Quad transformed(const Quad& q, const Transform& t, const YAML::Node& at,
+                     std::string_view what) const;
     void load_meshes();
     static void check_camera(Loader& l, const YAML::Node& node, const Present& p,
                              const CameraSpec& c);
@@ -741,6 +761,8 @@ class Loader {
         YAML::Node file_node;  // for messages
         Vec3 translate, scale;
         int object;
+        Transform transform;
+        std::optional<YAML::Node> transform_node;  // given: for messages
     };
     std::vector<PendingMesh> meshes_;
 };
@@ -838,9 +860,12 @@ long long Loader::integer(const YAML::Node& n, const std::string& label, Rule ru
     return v;
 }
 
-Vec3 Loader::vec3(const YAML::Node& n, const std::string& label, Rule rule,
-                  bool broadcast) const {
-    if (broadcast && n.IsScalar()) return Vec3(float(number(n, label, rule)));
+Vec3d Loader::vec3d(const YAML::Node& n, const std::string& label, Rule rule,
+                    bool broadcast) const {
+    if (broadcast && n.IsScalar()) {
+        const double s = number(n, label, rule);
+        return {s, s, s};
+    }
     if (!n.IsSequence())
         fail(n,
              fmt::format("{} must be {}, got {}", label,
@@ -848,9 +873,92 @@ Vec3 Loader::vec3(const YAML::Node& n, const std::string& label, Rule rule,
                          describe(n)));
     if (n.size() != 3)
         fail(n, fmt::format("{} must have 3 components, got {}", label, n.size()));
-    Vec3 v;
-    for (int i = 0; i < 3; ++i) v[i] = float(number(n[i], label, rule));
+    Vec3d v{};
+    for (size_t i = 0; i < 3; ++i) v[i] = number(n[i], label, rule);
     return v;
+}
+
+Vec3 Loader::vec3(const YAML::Node& n, const std::string& label, Rule rule,
+                  bool broadcast) const {
+    return to_vec3(vec3d(n, label, rule, broadcast));
+}
+
+// A shape's `transform:` (docs/SCENE_FORMAT.md, "Transforms"): one step, or a list of
+// steps applied in order, the first listed first (Mitsuba's <transform> order).
+Transform Loader::transform_value(const YAML::Node& n, const std::string& label) const {
+    if (n.IsMap()) return transform_step(n, label);
+    if (!n.IsSequence() || n.size() == 0)
+        fail(n, fmt::format("{} must be a map like {{rotate: {{axis: [0, 1, 0], degrees: "
+                            "90}}}} or a list of them, got {}",
+                            label, describe(n)));
+    Transform t;
+    for (const YAML::Node& step : n) t = t.then(transform_step(step, label));
+    if (!t.finite())
+        fail(n, fmt::format("{} overflows: its composed matrix is not finite", label));
+    return t;
+}
+
+Transform Loader::transform_step(const YAML::Node& n, const std::string& label) const {
+    if (!n.IsMap() || n.size() != 1)
+        fail(n, fmt::format(
+                    "a step of {} must be a map of one key (translate, rotate, "
+                    "scale or matrix), got {}",
+                    label,
+                    n.IsMap() ? fmt::format("a map of {} keys", n.size()) : describe(n)));
+    const auto it = n.begin();
+    const YAML::Node k = it->first;  // a copy: it-> yields a temporary
+    const YAML::Node v = it->second;
+    const std::string key = k.IsScalar() ? k.Scalar() : std::string();
+    const std::string step = fmt::format("{} of {}", key, label);
+    if (key == "translate")
+        return Transform::translate(vec3d(v, step, kCoordinate, false));
+    if (key == "scale") {
+        const Vec3d s = vec3d(v, step, kAny, true);
+        return Transform::scale(s);
+    }
+    if (key == "rotate") {
+        if (!v.IsMap())
+            fail(v,
+                 fmt::format("{} must be a map {{axis: [x, y, z], degrees: d}}, got {}",
+                             step, describe(v)));
+        std::optional<Vec3d> axis;
+        std::optional<double> degrees;
+        for (auto r = v.begin(); r != v.end(); ++r) {
+            const YAML::Node rk = r->first;
+            const std::string name = rk.IsScalar() ? rk.Scalar() : std::string();
+            if (name == "axis" && !axis)
+                axis = vec3d(r->second, "axis of " + step, kAny, false);
+            else if (name == "degrees" && !degrees)
+                degrees = number(r->second, "degrees of " + step, kAny);
+            else
+                fail(rk,
+                     fmt::format("unknown or repeated key {} in {} (expected axis and "
+                                 "degrees)",
+                                 describe(rk), step));
+        }
+        if (!axis || !degrees)
+            fail(v,
+                 fmt::format("missing key '{}' in {}", axis ? "degrees" : "axis", step));
+        if ((*axis)[0] == 0 && (*axis)[1] == 0 && (*axis)[2] == 0)
+            fail(v, fmt::format("axis of {} must not be zero", step));
+        return Transform::rotate(*axis, *degrees);
+    }
+    if (key == "matrix") {
+        if (!v.IsSequence() || v.size() != 16)
+            fail(v, fmt::format("{} must be a list of 16 numbers (a 4x4 matrix, row by "
+                                "row), got {}",
+                                step, describe(v)));
+        std::array<double, 16> rows{};
+        for (size_t i = 0; i < 16; ++i) rows[i] = number(v[i], step, kAny);
+        const Transform t = Transform::from_rows(rows);
+        if (!t.affine())
+            fail(v, fmt::format("{} must be affine: its last row must be [0, 0, 0, 1]",
+                                step));
+        return t;
+    }
+    fail(k, fmt::format("unknown step {} in {} (expected translate, rotate, scale or "
+                        "matrix)",
+                        describe(k), label));
 }
 
 std::string Loader::text(const YAML::Node& n, const std::string& label) const {
@@ -883,6 +991,8 @@ void Loader::read_value(const Field<T>& f, const YAML::Node& v, const std::strin
                 out.*m = vec3(v, label, f.rule, f.broadcast);
             else if constexpr (std::is_same_v<M, std::string>)
                 out.*m = text(v, label);
+            else if constexpr (std::is_same_v<M, Transform>)
+                read_transform(v, label, out.*m);
             else if constexpr (std::is_same_v<M, bool>) {
                 bool b = false;
                 if (!v.IsScalar() || v.Tag() == "!" || !YAML::convert<bool>::decode(v, b))
@@ -942,6 +1052,8 @@ json Loader::write_fields(const Fields<T>& fields, const T& in) {
                     j[f.key] = vec_to_json(in.*m);
                 else if constexpr (std::is_enum_v<M>)
                     j[f.key] = std::string(name_of(in.*m));
+                else if constexpr (std::is_same_v<M, Transform>)
+                    j[f.key] = (in.*m).rows();
                 else
                     j[f.key] = in.*m;
             },
@@ -1064,6 +1176,28 @@ void Loader::typed_entries(const YAML::Node& n, const char* list, const char* en
     }
 }
 
+// A point or vector of a transformed shape, checked to be within the scene extent.
+Vec3 Loader::placed(const Vec3d& v, const YAML::Node& at, std::string_view what) const {
+    for (double c : v)
+        if (!(std::fabs(c) <= kMaxCoordinate))
+            fail(at, fmt::format("{} after the transform is outside the scene extent "
+                                 "(|x| <= 1e7): [{}, {}, {}]",
+                                 what, v[0], v[1], v[2]));
+    return to_vec3(v);
+}
+
+// A parallelogram through the transform; a mirroring one swaps the edges, so that
+// cross(edge1, edge2) stays the transformed normal (the front side stays the front).
+Quad Loader::transformed(const Quad& q, const Transform& t, const YAML::Node& at,
+                         std::string_view what) const {
+    Quad r{placed(t.point(to_vec3d(q.corner)), at, fmt::format("{} corner", what)),
+           placed(t.vector(to_vec3d(q.edge1)), at, fmt::format("{} edge", what)),
+           placed(t.vector(to_vec3d(q.edge2)), at, fmt::format("{} edge", what)),
+           q.object};
+    if (t.mirrors()) std::swap(r.edge1, r.edge2);
+    return r;
+}
+
 void Loader::read_shapes(const YAML::Node& n) {
     typed_entries<ShapeSpec>(
         n, "shapes", "shape", "sphere", kShapeTypes,
@@ -1077,15 +1211,43 @@ void Loader::read_shapes(const YAML::Node& n) {
             obj.material = material_index(p.at("material"));
             scene_.objects.push_back(obj);
 
+            const Transform& t = s.transform;
+            const YAML::Node tn = p.count("transform") ? p.at("transform") : e;
+            if (p.count("transform") && t.singular())
+                fail(tn,
+                     fmt::format("transform of {} is singular (the determinant of its "
+                                 "linear part is {}): it flattens the shape",
+                                 kind, t.determinant()));
             switch (type.kind) {
-                case ShapeKind::Sphere:
-                    scene_.spheres.push_back({s.center, s.radius, id});
+                case ShapeKind::Sphere: {
+                    const double k = t.uniform_scale();
+                    if (!(k > 0))
+                        fail(tn,
+                             "transform of sphere must scale uniformly (a rotation, "
+                             "translation, mirror and one scale factor): a sphere "
+                             "cannot be stretched or sheared");
+                    const Vec3 center =
+                        placed(t.point(to_vec3d(s.center)), tn, "sphere center");
+                    const double radius = double(s.radius) * k;
+                    if (!(radius <= kMaxCoordinate))
+                        fail(tn, fmt::format("sphere radius after the transform is "
+                                             "outside the scene extent (<= 1e7): {}",
+                                             radius));
+                    scene_.spheres.push_back({center, float(radius), id});
                     break;
-                case ShapeKind::Quad:
+                }
+                case ShapeKind::Quad: {
                     if (degenerate(s.edge1, s.edge2))
                         fail(e, "degenerate quad: edge1 and edge2 are zero or parallel");
-                    scene_.quads.push_back({s.corner, s.edge1, s.edge2, id});
+                    const Quad q =
+                        transformed({s.corner, s.edge1, s.edge2, id}, t, tn, "quad");
+                    if (degenerate(q.edge1, q.edge2))
+                        fail(tn,
+                             "degenerate quad after the transform: its edges are "
+                             "parallel");
+                    scene_.quads.push_back(q);
                     break;
+                }
                 case ShapeKind::Box: {
                     for (int a = 0; a < 3; ++a)
                         if (!(s.min[a] < s.max[a]))
@@ -1100,18 +1262,22 @@ void Loader::read_shapes(const YAML::Node& n) {
                     const Vec3 d = s.max - s.min;
                     const Vec3 ex{d.x, 0, 0}, ey{0, d.y, 0}, ez{0, 0, d.z};
                     const Vec3 lo = s.min;
-                    scene_.quads.push_back({lo, ez, ey, id});       // -x
-                    scene_.quads.push_back({lo + ex, ey, ez, id});  // +x
-                    scene_.quads.push_back({lo, ex, ez, id});       // -y
-                    scene_.quads.push_back({lo + ey, ez, ex, id});  // +y
-                    scene_.quads.push_back({lo, ey, ex, id});       // -z
-                    scene_.quads.push_back({lo + ez, ex, ey, id});  // +z
+                    for (const Quad& face : {Quad{lo, ez, ey, id},        // -x
+                                             Quad{lo + ex, ey, ez, id},   // +x
+                                             Quad{lo, ex, ez, id},        // -y
+                                             Quad{lo + ey, ez, ex, id},   // +y
+                                             Quad{lo, ey, ex, id},        // -z
+                                             Quad{lo + ez, ex, ey, id}})  // +z
+                        scene_.quads.push_back(transformed(face, t, tn, "box face"));
                     break;
                 }
-                case ShapeKind::Mesh:
+                case ShapeKind::Mesh: {
                     // Read last, after everything cheap has been checked.
-                    meshes_.push_back({s.file, p.at("file"), s.translate, s.scale, id});
+                    PendingMesh m{s.file, p.at("file"), s.translate, s.scale, id, t, {}};
+                    if (p.count("transform")) m.transform_node = tn;
+                    meshes_.push_back(m);
                     break;
+                }
             }
         });
 }
@@ -1159,6 +1325,16 @@ void Loader::load_meshes() {
         } catch (
             const SceneError& e) {  // "FILE.obj:LINE: ...", after the entry's position
             fail(m.file_node, fmt::format("mesh {}", e.what()));
+        }
+        if (m.transform_node) {
+            // After the mesh's own scale and translate; a mirroring transform swaps two
+            // vertices so that the winding (the front side) stays the same.
+            const std::string what = fmt::format("a vertex of mesh {}", echo(m.file));
+            for (Triangle& tri : triangles) {
+                for (Vec3* v : {&tri.v0, &tri.v1, &tri.v2})
+                    *v = placed(m.transform.point(to_vec3d(*v)), *m.transform_node, what);
+                if (m.transform.mirrors()) std::swap(tri.v1, tri.v2);
+            }
         }
         scene_.triangles.insert(scene_.triangles.end(), triangles.begin(),
                                 triangles.end());
