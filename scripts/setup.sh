@@ -22,7 +22,7 @@ packages=(
     libembree-dev libnanoflann-dev libopenimageio-dev openimageio-tools libyaml-cpp-dev
     libglfw3-dev libimgui-dev libstb-dev libgtest-dev xvfb xauth libgl1-mesa-dri
     libcli11-dev nlohmann-json3-dev libfmt-dev libtinyobjloader-dev clang-format
-    libspdlog-dev libtbb-dev clang time libssl-dev
+    libspdlog-dev libtbb-dev clang time libssl-dev libpugixml-dev
 )
 ((bench)) && packages+=(libllvm19)
 missing=()

@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 
 #include "engine/cl/cl_context.h"
@@ -26,6 +27,7 @@
 #include "engine/render/render_plan.h"
 #include "engine/render/renderer.h"
 #include "engine/render/resource_plan.h"
+#include "engine/scene/mitsuba_xml.h"
 #include "engine/scene/scene.h"
 
 namespace {
@@ -336,6 +338,7 @@ constexpr const char* kUsage =
     "adaptive|conventional|reference]\n"
     "                         [--device cpu|gpu|accelerator|INDEX]\n"
     "       apm-engine info SCENE.yaml [--devices] | info --devices\n"
+    "       apm-engine convert SCENE.xml [-o OUT.yaml]\n"
     "       apm-engine --version | --help";
 
 }  // namespace
@@ -350,9 +353,11 @@ int main(int argc, char** argv) {
         return 2;
     }
     const std::string first = argv[1];
-    if (!first.empty() && first[0] != '-' && first != "render" && first != "info") {
+    if (!first.empty() && first[0] != '-' && first != "render" && first != "info" &&
+        first != "convert") {
         spdlog::error(
-            "unknown subcommand '{}': expected render or info (apm-engine --help)",
+            "unknown subcommand '{}': expected render, info or convert (apm-engine "
+            "--help)",
             first);
         return 2;
     }
@@ -457,6 +462,14 @@ int main(int argc, char** argv) {
     info->add_flag("--devices", list_devices,
                    "List the OpenCL devices (SCENE is then optional)");
 
+    // convert: a Mitsuba 3 XML scene as the equivalent YAML scene file.
+    CLI::App* convert = app.add_subcommand(
+        "convert",
+        "Write a Mitsuba 3 XML scene as a YAML scene file (docs/SCENE_FORMAT.md)");
+    std::string convert_in, convert_out;
+    convert->add_option("scene", convert_in, "The Mitsuba 3 XML scene")->required();
+    convert->add_option("-o,--output", convert_out, "The YAML file (default: stdout)");
+
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {
@@ -473,6 +486,25 @@ int main(int argc, char** argv) {
     if (version) {
         std::cout << apm::cli::version_text();
         return 0;
+    }
+    if (convert->parsed()) {
+        try {
+            const std::string yaml = apm::convert_mitsuba_file(
+                convert_in, convert_out.empty() ? "." : convert_out);
+            if (convert_out.empty()) {
+                std::cout << yaml;
+                return 0;
+            }
+            std::ofstream out(convert_out, std::ios::binary);
+            if (!(out << yaml) || !out.flush()) {
+                spdlog::error("{}: cannot be written", convert_out);
+                return 1;
+            }
+            return 0;
+        } catch (const apm::SceneError& e) {
+            spdlog::error("{}", e.what());
+            return 1;
+        }
     }
     if (!render->parsed() && !info->parsed()) {
         spdlog::error("a subcommand is required\n{}", kUsage);

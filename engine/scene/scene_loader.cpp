@@ -12,6 +12,7 @@
 
 #include <fcntl.h>
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 #include <sys/stat.h>
 #include <unistd.h>
 #include <yaml-cpp/eventhandler.h>
@@ -36,6 +37,7 @@
 #include <type_traits>
 #include <variant>
 
+#include "engine/scene/mitsuba_xml.h"
 #include "engine/scene/obj_mesh.h"
 #include "engine/scene/scene.h"
 #include "engine/scene/text.h"
@@ -554,8 +556,11 @@ YAML::Node parse_yaml(const std::string& text) {
 
 class Reporter {
   public:
-    Reporter(std::string origin, const std::vector<Override>& overrides)
-        : origin_(std::move(origin)), overrides_(overrides) {}
+    // xml_lines: for YAML converted from Mitsuba XML, the XML line of each YAML line;
+    // messages then name that line (engine/scene/mitsuba_xml.h).
+    Reporter(std::string origin, const std::vector<Override>& overrides,
+             const std::vector<int>* xml_lines = nullptr)
+        : origin_(std::move(origin)), overrides_(overrides), xml_lines_(xml_lines) {}
 
     // Remembers n (and everything below it, keys included) as coming from override i.
     void adopt(const YAML::Node& n, size_t i) {
@@ -579,6 +584,12 @@ class Reporter {
     [[noreturn]] void fail_mark(const YAML::Mark& m, const std::string& message) const {
         if (m.is_null() || m.line < 0)
             throw SceneError(fmt::format("{}: {}", origin_, message));
+        if (xml_lines_) {
+            const int line =
+                size_t(m.line) < xml_lines_->size() ? (*xml_lines_)[m.line] : 0;
+            if (line <= 0) throw SceneError(fmt::format("{}: {}", origin_, message));
+            throw SceneError(fmt::format("{}:{}: {}", origin_, line, message));
+        }
         throw SceneError(
             fmt::format("{}:{}:{}: {}", origin_, m.line + 1, m.column + 1, message));
     }
@@ -592,6 +603,7 @@ class Reporter {
     std::string origin_;
     const std::vector<Override>& overrides_;
     std::vector<std::pair<YAML::Node, size_t>> adopted_;
+    const std::vector<int>* xml_lines_;
 };
 
 // ---------------------------------------------------------------------------
@@ -1392,8 +1404,9 @@ json Loader::settings_of(const Scene& scene) {
 }
 
 Scene load_impl(const std::string& text, const std::string& origin,
-                const fs::path& base_dir, const std::vector<Override>& overrides) {
-    Reporter rep(origin, overrides);
+                const fs::path& base_dir, const std::vector<Override>& overrides,
+                const std::vector<int>* xml_lines = nullptr) {
+    Reporter rep(origin, overrides, xml_lines);
     try {
         YAML::Node root;
         try {
@@ -1419,13 +1432,28 @@ Scene load_impl(const std::string& text, const std::string& origin,
     }
 }
 
+// Mitsuba 3 XML: converted to YAML text, then read like any scene file.
+Scene load_mitsuba(const std::string& xml, const std::string& origin,
+                   const fs::path& base_dir, const std::vector<Override>& overrides) {
+    const MitsubaYaml yaml = mitsuba_to_yaml(xml, origin);
+    for (const std::string& w : yaml.warnings) spdlog::warn("{}", w);
+    return load_impl(yaml.yaml, origin, base_dir, overrides, &yaml.xml_lines);
+}
+
 }  // namespace
 
 Scene load_scene(const std::string& path, const std::vector<Override>& overrides) {
     FileRead file = read_input_file(path);
     if (!file.problem.empty())
         throw SceneError(fmt::format("{}: scene file {}", path, file.problem));
+    if (is_mitsuba_xml_path(path))
+        return load_mitsuba(file.text, path, fs::path(path).parent_path(), overrides);
     return load_impl(file.text, path, fs::path(path).parent_path(), overrides);
+}
+
+Scene load_mitsuba_scene_from_string(const std::string& xml, const std::string& origin,
+                                     const std::vector<Override>& overrides) {
+    return load_mitsuba(xml, origin, fs::path(), overrides);
 }
 
 Scene load_scene_from_string(const std::string& yaml, const std::string& origin,
