@@ -40,3 +40,7 @@ run() {
 run scene_fuzz -max_len=8192 -dict=tests/fuzz/scene.dict "$work/scene_seeds" \
     tests/fuzz/corpus/scene
 run obj_fuzz -max_len=4096 "$work/obj_seeds" tests/fuzz/corpus/obj
+# Mitsuba XML inputs up to 8 KiB, from tests/bench/cornell.xml and the corpus.
+mkdir -p "$work/xml_seeds"
+cp tests/bench/cornell.xml "$work/xml_seeds/"
+run xml_fuzz -max_len=8192 -dict=tests/fuzz/xml.dict "$work/xml_seeds" tests/fuzz/corpus/xml

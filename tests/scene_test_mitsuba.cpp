@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <numbers>
 #include <string>
 
@@ -382,4 +383,29 @@ TEST(MitsubaXml, UnsupportedContentNamesTheElementAndLine) {
     }
     EXPECT_EQ(error_of("<scene version=\"3.0.0\">\n" + kSphere + "\n</scene>"),
               "t.xml:1: the scene has no <sensor type=\"perspective\">");
+}
+
+// The committed xml_fuzz corpus (tests/fuzz/corpus/xml) through the normal build: each
+// input loads or fails with one short line.
+TEST(MitsubaXml, FuzzCorpusLoadsOrFailsWithOneLine) {
+    int files = 0;
+    for (const auto& f :
+         std::filesystem::directory_iterator(kSource + "/tests/fuzz/corpus/xml")) {
+        SCOPED_TRACE(f.path().string());
+        ++files;
+        // Mesh paths in the corpus are relative to the repository root, as under
+        // scripts/ci_fuzz.sh; tests run there too.
+        try {
+            apm::load_mitsuba_scene_from_string(apm::test::read_file(f.path()), "fuzz.xml");
+        } catch (const SceneError& e) {
+            const std::string m = e.what();
+            EXPECT_EQ(m.find('\n'), std::string::npos) << m;
+            EXPECT_LE(m.size(), 1024u) << m;
+        }
+    }
+    EXPECT_GE(files, 3);
+    // The seed of every supported element must load.
+    EXPECT_NO_THROW(apm::load_mitsuba_scene_from_string(
+        apm::test::read_file(kSource + "/tests/fuzz/corpus/xml/every_element.xml"),
+        "every_element.xml"));
 }

@@ -9,6 +9,8 @@ endif()
 find_package(yaml-cpp REQUIRED)
 find_package(fmt REQUIRED)
 find_package(nlohmann_json REQUIRED)
+find_package(pugixml REQUIRED)
+find_package(spdlog REQUIRED)
 
 set(sanitizers -fsanitize=address,undefined -fno-sanitize-recover=undefined
                -fno-omit-frame-pointer)
@@ -21,9 +23,9 @@ target_include_directories(apm_scene_fuzz PUBLIC ${PROJECT_SOURCE_DIR}
 target_compile_options(apm_scene_fuzz PUBLIC ${sanitizers} -g PRIVATE -fsanitize=fuzzer-no-link)
 target_link_options(apm_scene_fuzz PUBLIC ${sanitizers})
 target_link_libraries(apm_scene_fuzz PUBLIC nlohmann_json::nlohmann_json fmt::fmt
-                      PRIVATE yaml-cpp)
+                      spdlog::spdlog PRIVATE yaml-cpp pugixml::pugixml)
 
-foreach(harness scene_fuzz obj_fuzz)
+foreach(harness scene_fuzz obj_fuzz xml_fuzz)
   add_executable(${harness} ${harness}.cpp)
   target_compile_options(${harness} PRIVATE -fsanitize=fuzzer)
   target_link_options(${harness} PRIVATE -fsanitize=fuzzer)

@@ -32,4 +32,33 @@ inline void check_point(Vec3 p, double bound = kMaxCoordinate) {
         if (!(std::fabs(p[a]) <= bound)) violated("a coordinate is out of bounds", "");
 }
 
+// An accepted scene holds only numbers the engine can handle.
+inline void check_scene(const apm::Scene& s) {
+    // Derived points (a box's far corner, a light's corner from its centre) may reach a
+    // few times the bound.
+    const double derived = 4 * kMaxCoordinate;
+    check_point(s.camera.position);
+    check_point(s.camera.look_at);
+    for (const auto& x : s.spheres) {
+        check_point(x.center);
+        check_point(Vec3(x.radius));
+    }
+    for (const auto& q : s.quads) {
+        check_point(q.corner, derived);
+        check_point(q.edge1, derived);
+        check_point(q.edge2, derived);
+    }
+    for (const auto& t : s.triangles) {
+        check_point(t.v0);
+        check_point(t.v1);
+        check_point(t.v2);
+    }
+    for (const auto& l : s.area_lights) {
+        check_point(l.corner, derived);
+        check_point(l.edge1);
+        check_point(l.edge2);
+    }
+    for (const auto& l : s.point_lights) check_point(l.position);
+}
+
 }  // namespace apm::fuzz

@@ -9,39 +9,6 @@
 #include "engine/scene/scene.h"
 #include "tests/fuzz/checks.h"
 
-namespace {
-
-void check_scene(const apm::Scene& s) {
-    using apm::fuzz::check_point;
-    // Derived points (a box's far corner, a light's corner from its centre) may reach a
-    // few times the bound.
-    const double derived = 4 * apm::kMaxCoordinate;
-    check_point(s.camera.position);
-    check_point(s.camera.look_at);
-    for (const auto& x : s.spheres) {
-        check_point(x.center);
-        check_point(apm::Vec3(x.radius));
-    }
-    for (const auto& q : s.quads) {
-        check_point(q.corner, derived);
-        check_point(q.edge1, derived);
-        check_point(q.edge2, derived);
-    }
-    for (const auto& t : s.triangles) {
-        check_point(t.v0);
-        check_point(t.v1);
-        check_point(t.v2);
-    }
-    for (const auto& l : s.area_lights) {
-        check_point(l.corner, derived);
-        check_point(l.edge1);
-        check_point(l.edge2);
-    }
-    for (const auto& l : s.point_lights) check_point(l.position);
-}
-
-}  // namespace
-
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     const std::string_view input(reinterpret_cast<const char*>(data), size);
     const size_t nul = input.find('\0');
@@ -56,8 +23,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
                 rest = eol == std::string_view::npos ? "" : rest.substr(eol + 1);
             }
         }
-        check_scene(apm::load_scene_from_string(std::string(input.substr(0, nul)),
-                                                "fuzz.yaml", overrides));
+        apm::fuzz::check_scene(apm::load_scene_from_string(
+            std::string(input.substr(0, nul)), "fuzz.yaml", overrides));
     } catch (const apm::SceneError& e) {
         apm::fuzz::check_message(e.what());
     }
