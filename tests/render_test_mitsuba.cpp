@@ -8,14 +8,18 @@
 #include "engine/render/compile.h"
 #include "tests/support/render.h"
 
-using namespace apm;
+using apm::compile_scene;
+using apm::CompiledScene;
+using apm::load_scene;
+using apm::Override;
+using apm::RenderResult;
 
 namespace {
 
 const std::string kXml = std::string(APM_SOURCE_DIR) + "/tests/bench/cornell.xml";
 const std::string kYaml = std::string(APM_SOURCE_DIR) + "/scenes/cornell.yaml";
 
-void expect_near(abi::Float3 a, abi::Float3 b, const char* what, size_t i) {
+void expect_near(apm::abi::Float3 a, apm::abi::Float3 b, const char* what, size_t i) {
     EXPECT_NEAR(a.x, b.x, 1e-6) << what << " " << i;
     EXPECT_NEAR(a.y, b.y, 1e-6) << what << " " << i;
     EXPECT_NEAR(a.z, b.z, 1e-6) << what << " " << i;
@@ -72,8 +76,8 @@ TEST(MitsubaXml, CornellRendersTheSameImageAsTheYaml) {
                                          {"adaptive.caustic", "500"},
                                          {"sampling.light_samples", "4"},
                                          {"sampling.aa", "2"}};
-    const RenderResult x = test::render_file(kXml, small);
-    const RenderResult y = test::render_file(kYaml, small);
+    const RenderResult x = apm::test::render_file(kXml, small);
+    const RenderResult y = apm::test::render_file(kYaml, small);
     ASSERT_EQ(x.frame.beauty.size(), y.frame.beauty.size());
     size_t differing = 0;
     for (size_t i = 0; i < x.frame.beauty.size(); ++i)
