@@ -199,7 +199,7 @@ TEST(Cli, BareCallAndUnknownSubcommandAreUsageErrors) {
     CliRun unknown = run("rendr scenes/cornell.yaml");
     EXPECT_EQ(unknown.code, 2);
     EXPECT_EQ(unknown.err,
-              "error: unknown subcommand 'rendr': expected render or info "
+              "error: unknown subcommand 'rendr': expected render, info or convert "
               "(apm-engine --help)\n");
     CliRun threads = run("render scenes/cornell.yaml --threads 100000");
     EXPECT_EQ(threads.code, 2);

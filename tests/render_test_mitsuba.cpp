@@ -6,7 +6,9 @@
 #include <vector>
 
 #include "engine/render/compile.h"
+#include "tests/support/files.h"
 #include "tests/support/render.h"
+#include "tests/support/run.h"
 
 using apm::compile_scene;
 using apm::CompiledScene;
@@ -86,4 +88,23 @@ TEST(MitsubaXml, CornellRendersTheSameImageAsTheYaml) {
     double sum = 0;
     for (float v : x.frame.beauty) sum += v;
     EXPECT_GT(sum, 0);  // not two black images
+}
+
+TEST(MitsubaXml, ConvertSubcommand) {
+    apm::test::TempDir dir;
+    const auto ok = apm::test::run(apm::test::engine_command(
+        "convert '" + kXml + "' -o '" + dir.file("c.yaml") + "' --log-level error"));
+    EXPECT_EQ(ok.code, 0) << ok.err;
+    const apm::Scene s = load_scene(dir.file("c.yaml"));
+    EXPECT_EQ(s.quads.size(), 6u);
+    EXPECT_EQ(s.spheres.size(), 3u);
+    // A refused scene: exit 1, one error line naming the XML line.
+    const std::string bad = dir.write(
+        "bad.xml", "<scene version=\"3.0.0\">\n<emitter type=\"envmap\"/>\n</scene>\n");
+    const auto refused = apm::test::run(apm::test::engine_command(
+        "convert '" + bad + "' -o '" + dir.file("bad.yaml") + "'"));
+    EXPECT_EQ(refused.code, 1);
+    EXPECT_EQ(refused.err.rfind("error: " + bad + ":2: unsupported emitter", 0), 0u)
+        << refused.err;
+    EXPECT_FALSE(std::filesystem::exists(dir.file("bad.yaml")));
 }
