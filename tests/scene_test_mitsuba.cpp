@@ -396,7 +396,8 @@ TEST(MitsubaXml, FuzzCorpusLoadsOrFailsWithOneLine) {
         // Mesh paths in the corpus are relative to the repository root, as under
         // scripts/ci_fuzz.sh; tests run there too.
         try {
-            apm::load_mitsuba_scene_from_string(apm::test::read_file(f.path()), "fuzz.xml");
+            apm::load_mitsuba_scene_from_string(apm::test::read_file(f.path()),
+                                                "fuzz.xml");
         } catch (const SceneError& e) {
             const std::string m = e.what();
             EXPECT_EQ(m.find('\n'), std::string::npos) << m;
