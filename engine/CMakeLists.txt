@@ -12,7 +12,7 @@ target_link_libraries(apm_log PUBLIC spdlog::spdlog)
 
 apm_module(scene)
 target_link_libraries(apm_scene PUBLIC nlohmann_json::nlohmann_json PRIVATE yaml-cpp
-                      tinyobjloader::tinyobjloader fmt::fmt)
+                      assimp::assimp fmt::fmt)
 
 apm_module(accel)
 target_link_libraries(apm_accel PUBLIC apm_scene embree PRIVATE fmt::fmt)

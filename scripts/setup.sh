@@ -21,7 +21,7 @@ packages=(
     pocl-opencl-icd ocl-icd-opencl-dev opencl-headers opencl-clhpp-headers clinfo
     libembree-dev libnanoflann-dev libopenimageio-dev openimageio-tools libyaml-cpp-dev
     libglfw3-dev libimgui-dev libstb-dev libgtest-dev xvfb xauth libgl1-mesa-dri
-    libcli11-dev nlohmann-json3-dev libfmt-dev libtinyobjloader-dev clang-format
+    libcli11-dev nlohmann-json3-dev libfmt-dev libassimp-dev clang-format
     libspdlog-dev libtbb-dev clang time libssl-dev
 )
 ((bench)) && packages+=(libllvm19)

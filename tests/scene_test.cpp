@@ -662,9 +662,13 @@ TEST(SceneErrorsMore, BadMeshFiles) {
         return dir.write("s.yaml", minimal_with(4, "  - {type: mesh, file: " + obj +
                                                        ", material: white}"));
     };
-    for (const char* obj : {"empty.obj", "lines.obj", "degenerate.obj", "binary.obj"})
+    for (const char* obj : {"empty.obj", "lines.obj", "degenerate.obj"})
         EXPECT_EQ(error_of_file(scene_for(obj)),
                   scene_for(obj) + ":4:24: mesh " + dir.file(obj) + " has no triangles");
+    // Assimp's own message.
+    EXPECT_EQ(error_of_file(scene_for("binary.obj")),
+              scene_for("binary.obj") + ":4:24: mesh " + dir.file("binary.obj") +
+                  ": OBJ-file is too small.");
     EXPECT_EQ(error_of_file(scene_for("badindex.obj")),
               scene_for("badindex.obj") + ":4:24: mesh " + dir.file("badindex.obj") +
                   ":4: '9' refers to no vertex (the file has 3 before this line and 3 in "

@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "engine/scene/obj_mesh.h"
+#include "engine/scene/mesh_import.h"
 #include "engine/scene/scene.h"
 #include "tests/support/files.h"
 
@@ -166,7 +166,7 @@ TEST(SceneLimits, BadObjDataNamesTheLine) {
         {"overflow", "v 1e39 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
          "1: vertex coordinate '1e39' is not a finite number"},
         {"missing coordinate", "v 0 0 0\nv 1 0\nv 0 1 0\nf 1 2 3\n",
-         "2: a vertex needs 3 coordinates, got 2"},
+         "2: a vertex needs 3 coordinates (4 with a weight, 6 with a colour), got 2"},
         // atoi() wrapped 10^20 round to -1: the last vertex.
         {"huge index", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 100000000000000000000\n",
          "4: '100000000000000000000' refers to no vertex (the file has 3 before this "
@@ -180,18 +180,12 @@ TEST(SceneLimits, BadObjDataNamesTheLine) {
          "5: '2//2' refers to no normal (the file has 1 before this line and 1 in all)"},
         {"junk index", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3x\n",
          "4: '3x' refers to no vertex (the file has 3 before this line and 3 in all)"},
-        // Found by obj_fuzz: tinyobjloader's float-to-int conversion of a joint id.
-        {"skin weights", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvw 1 5.5e24 0.5\nf 1 2 3\n",
-         "4: 'vw' (skin weights, a tinyobjloader extension) is not supported"},
         {"crlf lines", "v 0 0 0\r\nv 1 0 0\r\nv 0 1 0\r\nf 1 2 4\r\n",
          "4: '4' refers to no vertex (the file has 3 before this line and 3 in all)"},
     };
     for (const ObjCase& c : cases) {
         SCOPED_TRACE(c.name);
-        EXPECT_EQ(error_from([&] {
-                      apm::triangles_from_obj(c.obj, "m.obj", apm::Vec3(1), apm::Vec3(0),
-                                              0);
-                  }),
+        EXPECT_EQ(error_from([&] { apm::import_mesh(c.obj, "m.obj", "m.obj", false); }),
                   "m.obj:" + c.message);
     }
 }
@@ -376,10 +370,8 @@ TEST(SceneFuzzCorpus, ObjInputsLoadOrFailWithOneLine) {
     ASSERT_GE(files.size(), 3u);
     for (const fs::path& f : files) {
         SCOPED_TRACE(f.string());
-        std::string e = error_from([&] {
-            apm::triangles_from_obj(apm::test::read_file(f), "fuzz.obj", apm::Vec3(2),
-                                    apm::Vec3(1), 0);
-        });
+        std::string e = error_from(
+            [&] { apm::import_mesh(apm::test::read_file(f), f, "fuzz", false); });
         expect_one_short_line(e);
     }
 }

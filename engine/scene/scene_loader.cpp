@@ -10,20 +10,15 @@
 // every problem becomes a SceneError "FILE:LINE:COL: message", or "--set PATH=VALUE:
 // message" when the offending node came from a command-line override.
 
-#include <fcntl.h>
 #include <fmt/format.h>
-#include <sys/stat.h>
-#include <unistd.h>
 #include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <charconv>
 #include <climits>
 #include <cmath>
 #include <cstdint>
-#include <cstring>
 #include <filesystem>
 #include <functional>
 #include <istream>
@@ -36,7 +31,8 @@
 #include <type_traits>
 #include <variant>
 
-#include "engine/scene/obj_mesh.h"
+#include "engine/scene/input_file.h"
+#include "engine/scene/mesh_import.h"
 #include "engine/scene/scene.h"
 #include "engine/scene/text.h"
 
@@ -321,7 +317,8 @@ const std::vector<ShapeType> kShapeTypes = {
       {.key = "translate", .member = &ShapeSpec::translate, .rule = kCoordinate},
       // Positive only: a mirroring scale would silently flip the triangles' winding.
       {.key = "scale", .member = &ShapeSpec::scale, .rule = kLength, .broadcast = true},
-      kShapeMaterial,
+      // Optional: without it each material of the file is an object of its own.
+      {.key = "material", .member = &ShapeSpec::material},
       kShapeName}},
 };
 
@@ -439,50 +436,7 @@ struct Where {
 using Present = std::map<std::string, YAML::Node>;  // key -> its value node, as read
 
 // ---------------------------------------------------------------------------
-// Reading: files of bounded size, YAML of one document and bounded depth.
-
-// The bytes of a regular file of at most kMaxInputFileBytes, or, in `problem`, why not: a
-// phrase that follows the file's name ("not found", "is a folder", ...).
-struct FileRead {
-    std::string text, problem;
-};
-
-FileRead read_input_file(const fs::path& path) {
-    const auto failed = [] {
-        return fmt::format("cannot be read: {}", std::strerror(errno));
-    };
-    const std::string not_regular = "is not a regular file (a FIFO, device or socket)";
-    const std::string too_big =
-        fmt::format("is larger than the limit of {} GiB", kMaxInputFileBytes >> 30);
-    struct stat st {};
-    if (::stat(path.c_str(), &st) != 0)
-        return {{}, errno == ENOENT ? "not found" : failed()};
-    if (S_ISDIR(st.st_mode)) return {{}, "is a folder"};
-    // A FIFO would block the read forever, a device such as /dev/zero never end.
-    if (!S_ISREG(st.st_mode)) return {{}, not_regular};
-    if (uint64_t(st.st_size) > kMaxInputFileBytes) return {{}, too_big};
-    // O_NONBLOCK: should the path have become a FIFO since stat(), open() must not wait
-    // for a writer; fstat() then refuses it.
-    const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
-    if (fd < 0) return {{}, failed()};
-    struct Closer {
-        int fd;
-        ~Closer() { ::close(fd); }
-    } closer{fd};
-    if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) return {{}, not_regular};
-    std::string text;
-    text.reserve(size_t(st.st_size));
-    char buf[1 << 16];
-    while (true) {
-        const ssize_t n = ::read(fd, buf, sizeof buf);
-        if (n < 0 && errno == EINTR) continue;
-        if (n < 0) return {{}, failed()};
-        if (n == 0) return {std::move(text), {}};
-        if (text.size() + size_t(n) > kMaxInputFileBytes)
-            return {{}, too_big};  // it grew
-        text.append(buf, size_t(n));
-    }
-}
+// Reading: YAML of one document and bounded depth (files: engine/scene/input_file.h).
 
 // A read-only stream over a string, without the copy std::istringstream makes.
 struct TextBuf : std::streambuf {
@@ -741,6 +695,7 @@ class Loader {
         YAML::Node file_node;  // for messages
         Vec3 translate, scale;
         int object;
+        bool file_materials;  // no `material:`: one object per material of the file
     };
     std::vector<PendingMesh> meshes_;
 };
@@ -1074,7 +1029,8 @@ void Loader::read_shapes(const YAML::Node& n) {
             Object obj;
             obj.kind = kind;
             obj.name = s.name.empty() ? fmt::format("{}#{}", kind, id) : s.name;
-            obj.material = material_index(p.at("material"));
+            // A mesh without `material:` takes its file's (load_meshes).
+            obj.material = p.count("material") ? material_index(p.at("material")) : -1;
             scene_.objects.push_back(obj);
 
             switch (type.kind) {
@@ -1110,7 +1066,8 @@ void Loader::read_shapes(const YAML::Node& n) {
                 }
                 case ShapeKind::Mesh:
                     // Read last, after everything cheap has been checked.
-                    meshes_.push_back({s.file, p.at("file"), s.translate, s.scale, id});
+                    meshes_.push_back({s.file, p.at("file"), s.translate, s.scale, id,
+                                       obj.material < 0});
                     break;
             }
         });
@@ -1147,21 +1104,84 @@ void Loader::load_meshes() {
     for (const PendingMesh& m : meshes_) {
         fs::path file(m.file);
         if (file.is_relative()) file = base_dir_ / file;
-        FileRead obj = read_input_file(file);
-        if (!obj.problem.empty())
+        FileRead read = read_input_file(file);
+        if (!read.problem.empty())
             fail(m.file_node,
                  fmt::format("mesh file '{}' {} (looked for '{}')", echo(m.file),
-                             obj.problem, echo(file.string())));
-        std::vector<Triangle> triangles;
+                             read.problem, echo(file.string())));
+        const std::string origin = echo(file.string());
+        // Messages follow the entry's position: "mesh FILE.obj:LINE: ...".
+        auto mesh_fail = [&](const std::string& message) {
+            fail(m.file_node, fmt::format("mesh {}", message));
+        };
+        MeshFile mesh;
         try {
-            triangles = triangles_from_obj(obj.text, echo(file.string()), m.scale,
-                                           m.translate, m.object);
-        } catch (
-            const SceneError& e) {  // "FILE.obj:LINE: ...", after the entry's position
-            fail(m.file_node, fmt::format("mesh {}", e.what()));
+            mesh = import_mesh(read.text, file, origin, m.file_materials);
+        } catch (const SceneError& e) {
+            mesh_fail(e.what());
         }
-        scene_.triangles.insert(scene_.triangles.end(), triangles.begin(),
-                                triangles.end());
+        const Object entry = scene_.objects[m.object];
+        size_t triangles = 0;
+        for (const MeshPart& part : mesh.parts) {
+            std::vector<Triangle> kept;
+            for (const Triangle& local : part.triangles) {
+                Triangle t = local;
+                for (Vec3* v : {&t.v0, &t.v1, &t.v2}) {
+                    const Vec3 in_file = *v;
+                    *v = *v * m.scale + m.translate;
+                    // "FILE:LINE" where the format has lines (OBJ); looked up on
+                    // failure only.
+                    auto at = [&] {
+                        const size_t line = mesh.line_of(in_file);
+                        return line ? fmt::format("{}:{}", origin, line) : origin;
+                    };
+                    for (int a = 0; a < 3; ++a) {
+                        if (!std::isfinite(in_file[a]))  // binary PLY, STL or glTF
+                            mesh_fail(fmt::format("{}: vertex [{}, {}, {}] is not finite",
+                                                  at(), in_file.x, in_file.y, in_file.z));
+                        if (!(std::fabs((*v)[a]) <= float(kMaxCoordinate)))
+                            mesh_fail(fmt::format(
+                                "{}: vertex at [{}, {}, {}] after scale and translate is "
+                                "outside the scene extent (|x| <= {:g})",
+                                at(), v->x, v->y, v->z, kMaxCoordinate));
+                    }
+                }
+                // Zero-area triangles (common in exported meshes) carry no surface and
+                // would give the tracer a NaN normal: drop them.
+                if (length(cross(t.v1 - t.v0, t.v2 - t.v0)) > 0) kept.push_back(t);
+            }
+            if (kept.empty()) continue;
+            int object = m.object;
+            if (m.file_materials) {
+                if (!part.diffuse)
+                    mesh_fail(fmt::format(
+                        "{}: has triangles without a material (an OBJ face before any "
+                        "usemtl, a PLY or STL file): give the mesh entry a material",
+                        origin));
+                const Vec3 kd = *part.diffuse;
+                if (!(kd.x >= 0 && kd.x <= 1 && kd.y >= 0 && kd.y <= 1 && kd.z >= 0 &&
+                      kd.z <= 1))
+                    mesh_fail(fmt::format(
+                        "{}: material '{}' has the diffuse colour [{}, {}, {}], outside "
+                        "[0, 1]",
+                        origin, echo(part.material), kd.x, kd.y, kd.z));
+                // The first material takes the entry's object, each other one a new one.
+                if (triangles > 0) {
+                    object = int(scene_.objects.size());
+                    scene_.objects.push_back(entry);
+                }
+                MaterialSpec mat;
+                mat.name = fmt::format("{}/{}", entry.name, part.material);
+                mat.albedo = kd;
+                scene_.objects[object].name = mat.name;
+                scene_.objects[object].material = int(scene_.materials.size());
+                scene_.materials.push_back(mat);
+            }
+            triangles += kept.size();
+            for (Triangle& t : kept) t.object = object;
+            scene_.triangles.insert(scene_.triangles.end(), kept.begin(), kept.end());
+        }
+        if (triangles == 0) mesh_fail(fmt::format("{} has no triangles", origin));
     }
 }
 
