@@ -16,9 +16,9 @@ test "${PIPESTATUS[0]}" -eq 0
 
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-mkdir -p "$work/scene_seeds" "$work/obj_seeds" build-fuzz/artifacts
+mkdir -p "$work/scene_seeds" "$work/mesh_seeds" build-fuzz/artifacts
 cp scenes/*.yaml "$work/scene_seeds/"
-cp scenes/meshes/*.obj "$work/obj_seeds/"
+cp scenes/meshes/* tests/data/meshes/* "$work/mesh_seeds/"
 
 # run HARNESS [libFuzzer options and seed folders...]: the first folder collects new inputs.
 run() {
@@ -39,4 +39,4 @@ run() {
 # Scene inputs up to 8 KiB (many_spheres.yaml is read truncated: still a useful seed).
 run scene_fuzz -max_len=8192 -dict=tests/fuzz/scene.dict "$work/scene_seeds" \
     tests/fuzz/corpus/scene
-run obj_fuzz -max_len=4096 "$work/obj_seeds" tests/fuzz/corpus/obj
+run mesh_fuzz -max_len=4096 "$work/mesh_seeds" tests/fuzz/corpus/mesh

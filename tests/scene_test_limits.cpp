@@ -365,8 +365,8 @@ TEST(SceneFuzzCorpus, SceneInputsLoadOrFailWithOneLine) {
     }
 }
 
-TEST(SceneFuzzCorpus, ObjInputsLoadOrFailWithOneLine) {
-    auto files = corpus("obj");
+TEST(SceneFuzzCorpus, MeshInputsLoadOrFailWithOneLine) {
+    auto files = corpus("mesh");
     ASSERT_GE(files.size(), 3u);
     for (const fs::path& f : files) {
         SCOPED_TRACE(f.string());

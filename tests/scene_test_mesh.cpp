@@ -149,6 +149,8 @@ TEST(SceneMesh, BadFilesAreOneLineNamingTheFile) {
     const std::string glb = apm::test::read_file(kMeshes + "tetra.glb");
     const std::string stl = apm::test::read_file(kMeshes + "tetra_binary.stl");
     dir.write("truncated.ply", ply.substr(0, ply.size() - 20));
+    const std::string ascii_ply = apm::test::read_file(kMeshes + "tetra.ply");
+    dir.write("truncated_ascii.ply", ascii_ply.substr(0, ascii_ply.size() - 10));
     dir.write("truncated.glb", glb.substr(0, glb.size() / 2));
     dir.write("truncated.stl", stl.substr(0, stl.size() - 7));
     dir.write("malformed.gltf", "{\"asset\": {\"version\": \"2.0\"}, \"meshes\": [");
@@ -171,12 +173,15 @@ TEST(SceneMesh, BadFilesAreOneLineNamingTheFile) {
         std::string message;   // after "FILE:4:24: mesh PATH"
     };
     const std::vector<Case> cases = {
-        {"truncated.ply", "white", ""},
+        {"truncated.ply", "white",
+         ":7: the header declares 4 'face' elements, more than the 80 bytes after it "
+         "hold"},
+        {"truncated_ascii.ply", "white", ""},
         {"truncated.glb", "white", ""},
         {"truncated.stl", "white", ""},
         {"malformed.gltf", "white", ""},
         {"missing_buffer.gltf", "white", ""},
-        {"header_only.ply", "white", ""},
+        {"header_only.ply", "white", ": the header has no end_header line"},
         {"mesh.fbx", "white",
          ": unknown mesh format '.fbx' (expected .obj, .ply, .gltf, .glb or .stl)"},
         {"no_mtl.obj", "",
@@ -214,17 +219,42 @@ TEST(SceneMesh, BadFilesAreOneLineNamingTheFile) {
 TEST(SceneMesh, ImporterMessagesAreOneLine) {
     // Straight through import_mesh, as the fuzz harness calls it.
     for (const std::string& bytes :
-         {std::string("ply\nformat binary_big_endian 1.0\nelement vertex 1000000000\n"
-                      "property float x\nend_header\n"),
-          std::string("glTF\x02\0\0\0\xff\xff\xff\x7f", 12), std::string("solid x\n"),
-          std::string(84, '\0')}) {
+         {std::string("glTF\x02\0\0\0\xff\xff\xff\x7f", 12), std::string("solid x\n"),
+          std::string(84, '\0'), std::string("ply\nformat ascii 1.0\nend_header\n")}) {
         try {
-            apm::import_mesh(bytes, "fuzz.stl", "fuzz", false);
-            ADD_FAILURE() << "loaded";
+            // Or no triangles, which the loader reports ("has no triangles").
+            EXPECT_TRUE(apm::import_mesh(bytes, "fuzz.stl", "fuzz", false).parts.empty());
         } catch (const SceneError& e) {
             const std::string m = e.what();
             EXPECT_EQ(m.substr(0, 6), "fuzz: ") << m;
             EXPECT_EQ(m.find('\n'), std::string::npos) << m;
         }
     }
+}
+
+TEST(SceneMesh, PlyElementCountsMustFitTheFile) {
+    // Assimp allocated every declared vertex first: 11 GB for this header.
+    auto error = [](const std::string& bytes) {
+        try {
+            apm::import_mesh(bytes, "m.ply", "m.ply", false);
+        } catch (const SceneError& e) {
+            return std::string(e.what());
+        }
+        return std::string("(loaded)");
+    };
+    EXPECT_EQ(
+        error("ply\nformat binary_big_endian 1.0\nelement vertex 1000000000\n"
+              "property float x\nend_header\n"),
+        "m.ply:3: the header declares 1000000000 'vertex' elements, more than the 0 "
+        "bytes after it hold");
+    // Binary: 4 vertices of 3 floats and 4 faces of a uchar count need 52 bytes at least;
+    // the file has 100 (each face holds 3 ints too). One byte less than 52 fails.
+    const std::string ply = apm::test::read_file(kMeshes + "tetra_binary.ply");
+    const size_t header = ply.find("end_header\n") + 11;
+    EXPECT_EQ(error(ply), "(loaded)");
+    EXPECT_EQ(error(ply.substr(0, header + 51)),
+              "m.ply:7: the header declares 4 'face' elements, more than the 51 bytes "
+              "after it hold");
+    EXPECT_EQ(error("ply\nformat ascii 1.0\nelement vertex x\n"),
+              "m.ply:3: element count 'x' is not a whole number");
 }

@@ -26,6 +26,7 @@
 
 #include "engine/scene/input_file.h"
 #include "engine/scene/obj_check.h"
+#include "engine/scene/ply_check.h"
 #include "engine/scene/text.h"
 
 namespace apm {
@@ -207,17 +208,26 @@ MeshFile import_mesh(const std::string& bytes, const fs::path& path,
     const Format format = format_of(bytes, path, origin, extension);
     std::vector<ObjVertex> obj_vertices;
     if (format == Format::Obj) obj_vertices = check_obj_text(bytes, origin);
+    if (format == Format::Ply) check_ply_header(bytes, origin);
     fs::path name = path;
     if (path.extension() != extension) name.replace_extension(extension);
 
     Assimp::Importer importer;
     auto* files = new MeshFiles(name.string(), bytes);
     importer.SetIOHandler(files);  // owned by the importer
+    const aiScene* scene = importer.ReadFile(name.string(), 0);
     // Triangulate splits polygons; no step that moves, merges or drops vertices. The
     // validation runs first and refuses what an importer left inconsistent (indices past
-    // the vertices of a truncated file), on which Triangulate would crash.
-    const aiScene* scene = importer.ReadFile(
-        name.string(), aiProcess_ValidateDataStructure | aiProcess_Triangulate);
+    // the vertices of a truncated file), on which Triangulate would crash. A file without
+    // faces is told apart before it: the validation's message would be "Mesh contains no
+    // faces".
+    bool faces = false;
+    for (unsigned i = 0; scene && i < scene->mNumMeshes; ++i)
+        faces = faces || (scene->mMeshes[i] && scene->mMeshes[i]->mNumFaces > 0);
+    if (scene && !faces) return {info(format).name, {}, {}};
+    if (scene)
+        scene = importer.ApplyPostProcessing(aiProcess_ValidateDataStructure |
+                                             aiProcess_Triangulate);
     auto referenced = [&] {
         return files->failed().empty()
                    ? std::string()

@@ -9,21 +9,22 @@ endif()
 find_package(yaml-cpp REQUIRED)
 find_package(fmt REQUIRED)
 find_package(nlohmann_json REQUIRED)
+find_package(assimp REQUIRED)
 
 set(sanitizers -fsanitize=address,undefined -fno-sanitize-recover=undefined
                -fno-omit-frame-pointer)
 file(GLOB scene_srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/engine/scene/*.cpp)
-# tinyobjloader is compiled here from its header (instead of linking Debian's library) so
-# that the sanitizers and the fuzzer's coverage reach into it too.
-add_library(apm_scene_fuzz STATIC ${scene_srcs} tinyobjloader.cpp)
+# Assimp is Debian's library, built without the sanitizers and coverage: the fuzzer steers
+# by the engine's own checks, and a crash inside Assimp still ends the run.
+add_library(apm_scene_fuzz STATIC ${scene_srcs})
 target_include_directories(apm_scene_fuzz PUBLIC ${PROJECT_SOURCE_DIR}
                            ${PROJECT_SOURCE_DIR}/kernels_cl/include)
 target_compile_options(apm_scene_fuzz PUBLIC ${sanitizers} -g PRIVATE -fsanitize=fuzzer-no-link)
 target_link_options(apm_scene_fuzz PUBLIC ${sanitizers})
 target_link_libraries(apm_scene_fuzz PUBLIC nlohmann_json::nlohmann_json fmt::fmt
-                      PRIVATE yaml-cpp)
+                      PRIVATE yaml-cpp assimp::assimp)
 
-foreach(harness scene_fuzz obj_fuzz)
+foreach(harness scene_fuzz mesh_fuzz)
   add_executable(${harness} ${harness}.cpp)
   target_compile_options(${harness} PRIVATE -fsanitize=fuzzer)
   target_link_options(${harness} PRIVATE -fsanitize=fuzzer)
