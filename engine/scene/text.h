@@ -11,8 +11,8 @@
 namespace apm {
 
 // Whole-text number parsing, decimal only: yaml-cpp's own conversion reads "010" as octal
-// and accepts quoted strings, tinyobjloader's reads "nan" as 0; neither is what a file
-// means.
+// and accepts quoted strings, Assimp's OBJ reader takes "01" and 10^20 in atoi(); neither
+// is what a file means.
 template <class T>
 bool parse_whole(std::string_view s, T& out) {
     if (!s.empty() && s.front() == '+') s.remove_prefix(1);

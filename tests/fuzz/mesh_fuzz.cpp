@@ -31,7 +31,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         // With the file's materials wanted: the MTL and material checks run too.
         const apm::MeshFile mesh = apm::import_mesh(bytes, name_for(bytes), "fuzz", true);
         for (const apm::MeshPart& part : mesh.parts)
-            if (part.triangles.empty()) apm::fuzz::violated("a part has no triangles", "");
+            if (part.triangles.empty())
+                apm::fuzz::violated("a part has no triangles", "");
         if (!mesh.parts.empty()) mesh.line_of(mesh.parts[0].triangles[0].v0);
     } catch (const apm::SceneError& e) {
         apm::fuzz::check_message(e.what());
