@@ -25,7 +25,8 @@ run() {
     local harness=$1
     shift
     mkdir -p "$work/$harness"
-    if ! "build-fuzz/tests/fuzz/$harness" -max_total_time="$seconds" -timeout=10 \
+    if ! LSAN_OPTIONS=suppressions=tests/fuzz/lsan.supp \
+        "build-fuzz/tests/fuzz/$harness" -max_total_time="$seconds" -timeout=10 \
         -rss_limit_mb=2048 -print_final_stats=1 \
         -artifact_prefix="build-fuzz/artifacts/$harness-" "$work/$harness" "$@" \
         >"$work/$harness.log" 2>&1; then
