@@ -117,7 +117,7 @@ __kernel void Eye_Inspect(__global const BvhNode* nodes, __global const Prim* pr
 // One work-item per sub-sample of the tile. sample_pixel[s] is its pixel;
 // sample_sub[s] = APM_SUBSAMPLE_PACK(sub-sample index, side): a supersampled pixel has
 // side = n and n x n stratified, jittered sub-samples; a pixel that is not has side = 1
-// and one sample at its centre.
+// and one sample at its centre (anywhere in it with params.jitter_single).
 __kernel void Eye_Trace(__global const BvhNode* nodes, __global const Prim* prims,
                         __global const Material* materials, __global const Camera* camera,
                         EyeParams params, __global const int* sample_pixel,
@@ -136,6 +136,9 @@ __kernel void Eye_Trace(__global const BvhNode* nodes, __global const Prim* prim
     if (side > 1) {
         x = px + ((float)(sub % side) + Rng_Next(&rng)) / (float)side;
         y = py + ((float)(sub / side) + Rng_Next(&rng)) / (float)side;
+    } else if (params.jitter_single) {
+        x = px + Rng_Next(&rng);
+        y = py + Rng_Next(&rng);
     }
 
     SceneRef s = {nodes, prims};

@@ -18,6 +18,7 @@ EyePass::EyePass(ClContext& cl, const DeviceScene& scene, const RenderPlan& plan
     const EyeSettings& s = plan.eye;
     params_.adaptive_light = s.adaptive_light;
     params_.aa_midpoints = s.aa_midpoints;
+    params_.jitter_single = plan.is_progressive() ? 1 : 0;
     params_.highlight_threshold = s.highlight_threshold;
     params_.aa_n = s.aa_n;
     params_.max_hits = kMaxHits;

@@ -1,5 +1,7 @@
 // indirect: direct — Jensen's density estimate over the global photons that carry
 // indirect light, read at the shading point (the paper's estimate, kept by Table 1).
+#include <stdexcept>
+
 #include "engine/photon/photon_map.h"
 #include "engine/render/indirect.h"
 #include "engine/render/parallel.h"
@@ -55,8 +57,10 @@ std::unique_ptr<IndirectEstimate> make_indirect_estimate(const RenderContext& co
             return std::make_unique<PhotonMapIndirect>();
         case IndirectEstimator::FinalGather:
             return make_final_gather(context);
+        case IndirectEstimator::Auto:
+            break;  // make_plan resolves it
     }
-    return nullptr;
+    throw std::logic_error("make_indirect_estimate: an unresolved indirect estimator");
 }
 
 }  // namespace apm

@@ -28,7 +28,14 @@ RenderPlan make_plan(const Scene& scene, int threads) {
     p.mode = scene.mode;
     const bool reference = scene.mode == Mode::Reference;
     p.integrator = reference ? IntegratorKind::Reference : IntegratorKind::PhotonMapping;
-    p.indirect = scene.indirect;
+    // Auto: the irradiance cache in adaptive mode, where it beats the direct estimate at
+    // equal time (docs/PERFORMANCE.md, "Error against time"); conventional mode keeps
+    // the paper's direct estimate.
+    const bool auto_cache =
+        scene.indirect == IndirectEstimator::Auto && scene.mode == Mode::Adaptive;
+    p.indirect = scene.indirect != IndirectEstimator::Auto ? scene.indirect
+                 : auto_cache ? IndirectEstimator::FinalGather
+                              : IndirectEstimator::Direct;
     p.width = scene.width;
     p.height = scene.height;
     p.seed = scene.seed;
@@ -102,8 +109,9 @@ RenderPlan make_plan(const Scene& scene, int threads) {
     p.progressive = scene.progressive;
     const int rays = scene.final_gather.rays;
     const GatherSettings& fg = scene.final_gather;
-    p.final_gather = {square_side(rays), rays / square_side(rays), fg.record_stride,
-                      fg.cache,          fg.cache_spacing,         fg.cache_threshold};
+    p.final_gather = {square_side(rays), rays / square_side(rays),
+                      fg.record_stride,  fg.cache || auto_cache,
+                      fg.cache_spacing,  fg.cache_threshold};
     return p;
 }
 

@@ -94,8 +94,10 @@ struct CameraSpec {
 enum class Mode { Adaptive, Conventional, Reference };
 // How the photon-mapping integrator estimates indirect light at a shading point:
 // Direct reads the global photon map's density estimate there (the paper's choice);
-// FinalGather traces gather rays to precomputed irradiance (docs/METHOD.md §9).
-enum class IndirectEstimator { Direct, FinalGather };
+// FinalGather traces gather rays to precomputed irradiance (docs/METHOD.md §9). Auto, the
+// default, is the irradiance cache (final gather, cache on) in adaptive mode and Direct
+// in conventional mode (the paper's pairing): the plan resolves it (make_plan).
+enum class IndirectEstimator { Direct, FinalGather, Auto };
 enum class PhotonFilter { None, Cone };
 // What passes 2.. of a progressive render decide anew (docs/METHOD.md, "Progressive
 // passes"): every adaptive decision at their own samples, or pass 1's decisions.
@@ -185,7 +187,7 @@ struct Scene {
     GatherSettings final_gather;
     OutputSettings output;
     Mode mode = Mode::Adaptive;
-    IndirectEstimator indirect = IndirectEstimator::Direct;
+    IndirectEstimator indirect = IndirectEstimator::Auto;
     uint32_t seed = 1;
     // Every effective setting after defaults and --set, as nested JSON with the file's
     // key names (goes into stats.json "settings" and `apm-engine info`).

@@ -61,7 +61,8 @@ constexpr Named<Mode> kModes[] = {{"adaptive", Mode::Adaptive},
                                   {"reference", Mode::Reference}};
 constexpr Named<IndirectEstimator> kIndirect[] = {
     {"direct", IndirectEstimator::Direct},
-    {"final_gather", IndirectEstimator::FinalGather}};
+    {"final_gather", IndirectEstimator::FinalGather},
+    {"auto", IndirectEstimator::Auto}};
 constexpr Named<PhotonFilter> kFilters[] = {{"cone", PhotonFilter::Cone},
                                             {"none", PhotonFilter::None}};
 constexpr Named<PassDecisions> kDecisions[] = {{"repredict", PassDecisions::Repredict},
@@ -1249,8 +1250,8 @@ void Loader::read_shapes(const YAML::Node& n) {
                 }
                 case ShapeKind::Mesh: {
                     // Read last, after everything cheap has been checked.
-                    PendingMesh m{s.file, p.at("file"), s.translate, s.scale, id,
-                                  obj.material < 0, t, {}};
+                    PendingMesh m{s.file, p.at("file"),     s.translate, s.scale,
+                                  id,     obj.material < 0, t,           {}};
                     if (p.count("transform")) m.transform_node = tn;
                     meshes_.push_back(m);
                     break;

@@ -97,6 +97,33 @@ def reference(scene: str, out: Path, spp: int) -> tuple[np.ndarray, float]:
     return ref, noise
 
 
+def chart(points: dict[str, list[dict]], scene: str, reference_spp: int, png: str) -> None:
+    """Error against wall time, one line per configuration (needs matplotlib)."""
+    import matplotlib
+    import matplotlib.ticker
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    for name, pts in points.items():
+        t = [p["wall"] for p in pts]
+        axes[0].plot(t, [max(p["relmse_net"], 1e-6) for p in pts], "o-", label=name)
+        axes[1].plot(t, [p["flip"] for p in pts], "o-", label=name)
+    for ax, title in zip(axes, ["relMSE (reference noise subtracted)", "mean HDR-FLIP"]):
+        ax.set_xscale("log")
+        ax.xaxis.set_major_formatter(matplotlib.ticker.ScalarFormatter())
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        ax.set_yscale("log")
+        ax.set_xlabel("wall time of the whole process, s (2 vCPU)")
+        ax.set_title(title)
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.suptitle(f"{scene}: error against the engine's {reference_spp}-spp "
+                 "path-traced reference")
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    print(f"wrote {png}", file=sys.stderr)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -106,7 +133,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--png", help="write the chart here (needs matplotlib)")
     parser.add_argument("--json", help="write the measured points here")
     parser.add_argument("--only", action="append", help="only these configurations")
+    parser.add_argument("--replot", metavar="JSON",
+                        help="only draw --png from the points of an earlier --json")
     args = parser.parse_args(argv)
+    if args.replot:
+        chart(json.loads(Path(args.replot).read_text())["points"], args.scene,
+              args.reference_spp, args.png)
+        return 0
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     ref, noise = reference(args.scene, out, args.reference_spp)
@@ -137,26 +170,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         Path(args.json).write_text(json.dumps(dict(noise=noise, points=points), indent=1))
     if args.png:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-        fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
-        for name, pts in points.items():
-            t = [p["wall"] for p in pts]
-            axes[0].plot(t, [max(p["relmse_net"], 1e-6) for p in pts], "o-", label=name)
-            axes[1].plot(t, [p["flip"] for p in pts], "o-", label=name)
-        for ax, title in zip(axes, ["relMSE (reference noise subtracted)", "mean HDR-FLIP"]):
-            ax.set_xscale("log")
-            ax.set_yscale("log")
-            ax.set_xlabel("wall time of the whole process, s (2 vCPU)")
-            ax.set_title(title)
-            ax.grid(True, which="both", alpha=0.3)
-        axes[0].legend(fontsize=8)
-        fig.suptitle(f"{args.scene}: error against the engine's {args.reference_spp}-spp "
-                     "path-traced reference")
-        fig.tight_layout()
-        fig.savefig(args.png, dpi=110)
-        print(f"wrote {args.png}", file=sys.stderr)
+        chart(points, args.scene, args.reference_spp, args.png)
     return 0
 
 
