@@ -278,11 +278,11 @@ TEST(Progressive, ErrorAgainstTheReferenceFallsWithThePasses) {
     expect_error_falls_with_the_passes("direct");
 }
 
-// Disabled: final gathering does not converge yet. Measured on this image (40 x 60,
-// relMSE less the reference's noise): 0.0124 after 1 pass, 0.0116 after 16, 0.0143
-// after 64, its mean brightness 1.002, 1.028 and 1.052 times the reference's: a bias
-// that grows as the radius shrinks, in the precomputed irradiance or its lookup
-// (record_stride 1: 0.0103 after 16 passes). Enable it with the fix.
+// Disabled: final gathering converges too slowly for this test yet. Measured on this
+// image (40 x 60, relMSE less the reference's noise), after the records' leave-one-out
+// estimate and the jittered single-sample pixels: 0.0158 after 1 pass, 0.0124 after 16,
+// a log-log slope of -0.083 +- 0.029 (the test asks for a slope below zero by three
+// standard errors). Before those two fixes: 0.0124, 0.0116, and 0.0143 after 64 passes.
 TEST(Progressive, DISABLED_ErrorAgainstTheReferenceFallsWithThePassesFinalGather) {
     expect_error_falls_with_the_passes("final_gather");
 }

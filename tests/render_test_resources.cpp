@@ -200,8 +200,10 @@ Capped render_small(const TempDir& dir, const std::string& name,
                     const std::string& sets) {
     const fs::path out = dir.path() / (name + ".exr");
     Capped c;
-    c.run = run(fmt::format("render scenes/cornell.yaml {} {} -o {}", kSmall, sets,
-                            out.string()));
+    // The global map's own estimate (indirect: direct), whose power the cap must keep.
+    c.run =
+        run(fmt::format("render scenes/cornell.yaml {} --set indirect=direct {} -o {}",
+                        kSmall, sets, out.string()));
     if (c.run.code != 0) return c;
     c.stats = nlohmann::json::parse(read_file(dir.path() / (name + ".stats.json")));
     const apm::test::FloatImage img = apm::test::read_exr(out);

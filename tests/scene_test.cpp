@@ -127,7 +127,7 @@ TEST(SceneDefaults, SettingsJsonHoldsEveryEffectiveSetting) {
                         "decisions": "repredict"},
         "output": {"exposure": 0},
         "mode": "adaptive",
-        "indirect": "direct",
+        "indirect": "auto",
         "seed": 1})");
     EXPECT_EQ(s.settings, want) << s.settings.dump(2);
 }

@@ -59,7 +59,9 @@ def render(tmp_path_factory):
     out = tmp_path_factory.mktemp("dump")
     cmd = [engine, "render", str(ROOT / "scenes" / "cornell.yaml"), "-o", str(out / "x.exr"),
            "--dump-photons", "--quiet", "--set", f"image.width={W}", "--set", f"image.height={H}",
-           "--set", "adaptive.global=2000", "--set", "adaptive.caustic=500"]
+           "--set", "adaptive.global=2000", "--set", "adaptive.caustic=500",
+           # The global map's own estimate: indirect_used counts the photons it reads.
+           "--set", "indirect=direct"]
     run = subprocess.run(cmd, capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
     assert sorted(p.name for p in out.iterdir()) == ["x.exr", "x.photons.ply", "x.stats.json"]

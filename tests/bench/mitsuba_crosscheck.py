@@ -10,10 +10,12 @@ renderers path-trace the same room; the check is
     itself scores at S spp (with another seed), within noise.
 Not part of CI: it needs `scripts/setup.sh --bench` (Mitsuba 3.9.1 and Debian's LLVM 19)
 and a few minutes. Mitsuba's images are cached under the output folder, keyed by a hash
-of the XML, the sample count, the seed and Mitsuba's version; apm-engine's by its version,
-the scene and its settings.
+of the XML, the sample count, the seed and Mitsuba's version; apm-engine's by its binary,
+the scene and its settings. With --apm-scene tests/bench/cornell.xml apm-engine renders
+the XML itself (its Mitsuba importer), so both renderers read the one file.
 
     .venv/bin/python tests/bench/mitsuba_crosscheck.py --spp 256 --ref-spp 4096
+    .venv/bin/python tests/bench/mitsuba_crosscheck.py --apm-scene tests/bench/cornell.xml
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "python"))
 
+from apm.identity import engine_identity  # noqa: E402
 from apm.metrics import mean_flip, read_layer, read_rgb, relative_mse  # noqa: E402
 
 XML = ROOT / "tests" / "bench" / "cornell.xml"
@@ -99,16 +102,18 @@ def region_labels(width: int, height: int) -> dict[str, np.ndarray]:
     return masks
 
 
-def engine_render(engine: Path, out: Path, spp: int, seed: int) -> tuple[np.ndarray, np.ndarray, dict]:
-    """apm-engine's reference image, its variance layer and stats, cached by the engine's
-    version, the scene file and the settings."""
+def engine_render(engine: Path, scene: Path, out: Path, spp: int,
+                  seed: int) -> tuple[np.ndarray, np.ndarray, dict]:
+    """apm-engine's reference image of `scene` (the YAML, or the XML Mitsuba renders), its
+    variance layer and stats, cached by the engine's identity, the scene file and the
+    settings."""
     version = subprocess.run([str(engine), "--version"], capture_output=True, text=True,
                              check=True).stdout
     args = ["--mode", "reference", "--set", f"sampling.spp={spp}", "--seed", str(seed)]
-    key = digest(version, SCENE.read_bytes(), " ".join(args))
-    exr = out / f"apm_reference_{spp}spp_seed{seed}_{key}.exr"
+    key = digest(engine_identity(engine, version), scene.read_bytes(), " ".join(args))
+    exr = out / f"apm_reference_{scene.suffix[1:]}_{spp}spp_seed{seed}_{key}.exr"
     if not exr.exists():
-        subprocess.run([str(engine), "render", str(SCENE), *args, "-o", str(exr), "--quiet"],
+        subprocess.run([str(engine), "render", str(scene), *args, "-o", str(exr), "--quiet"],
                        check=True)
     stats = json.loads(exr.with_suffix(".stats.json").read_text())
     return read_rgb(exr), read_layer(exr, "variance"), stats
@@ -125,13 +130,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--engine", default=str(ROOT / "build" / "engine" / "apm-engine"))
     ap.add_argument("--out", default=str(ROOT / "out" / "bench" / "mitsuba"))
     ap.add_argument("--json", help="also write the figures here")
+    ap.add_argument("--apm-scene", default=str(SCENE),
+                    help="the scene apm-engine renders: scenes/cornell.yaml (default) or "
+                         "tests/bench/cornell.xml, the very file Mitsuba renders")
     a = ap.parse_args(argv)
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
 
     ref, ref_s = mitsuba_render(out, a.ref_spp, seed=1)
     mts, mts_s = mitsuba_render(out, a.spp, seed=2)
-    apm, apm_var, stats = engine_render(Path(a.engine), out, a.spp, seed=3)
+    apm, apm_var, stats = engine_render(Path(a.engine), Path(a.apm_scene), out, a.spp, seed=3)
     height, width = ref.shape[:2]
     masks = region_labels(width, height)
 
