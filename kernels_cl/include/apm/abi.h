@@ -329,7 +329,8 @@ APM_ABI_LAYOUT(CausticTarget, 32, center, 0, radius, 12, cells, 16, pad0, 20, pa
 APM_ABI_LAYOUT(EyeParams, 64, first_pixel, 0, num_pixels, 4, aa_n, 8, max_hits, 12,
                max_specular_depth, 16, min_throughput, 20, seed, 24, num_lights, 28,
                light_samples_x, 32, light_samples_y, 36, num_samples, 40, adaptive_light,
-               44, aa_midpoints, 48, highlight_threshold, 52, jitter_single, 56, pad1, 60);
+               44, aa_midpoints, 48, highlight_threshold, 52, jitter_single, 56, pad1,
+               60);
 APM_ABI_LAYOUT(HitRecord, 64, position, 0, material, 12, normal, 16, pixel, 28, weight,
                32, sample, 44, wo, 48, pad, 60);
 APM_ABI_LAYOUT(GatherParams, 32, num_points, 0, rays_x, 4, rays_y, 8, max_specular_depth,
