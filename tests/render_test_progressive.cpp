@@ -283,6 +283,10 @@ TEST(Progressive, ErrorAgainstTheReferenceFallsWithThePasses) {
 // estimate and the jittered single-sample pixels: 0.0158 after 1 pass, 0.0124 after 16,
 // a log-log slope of -0.083 +- 0.029 (the test asks for a slope below zero by three
 // standard errors). Before those two fixes: 0.0124, 0.0116, and 0.0143 after 64 passes.
+// The likely remaining cause (not yet tested): a gather ray reads its nearest record,
+// and the records are every record_stride-th photon of the pass, so their spacing, and
+// the nearest-record bias with it, is the same in every pass and does not shrink with
+// the radius (record_stride 1 lowered the error, 0.0103 after 16 passes).
 TEST(Progressive, DISABLED_ErrorAgainstTheReferenceFallsWithThePassesFinalGather) {
     expect_error_falls_with_the_passes("final_gather");
 }
