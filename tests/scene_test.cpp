@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "tests/support/files.h"
+#include "tests/support/vectors.h"
 
 namespace fs = std::filesystem;
 using apm::Override;
@@ -57,11 +58,7 @@ std::string error_of_file(const std::string& path, const std::vector<Override>& 
     return "(loaded without error)";
 }
 
-void expect_vec(Vec3 got, Vec3 want, float tol = 1e-6f) {
-    EXPECT_NEAR(got.x, want.x, tol);
-    EXPECT_NEAR(got.y, want.y, tol);
-    EXPECT_NEAR(got.z, want.z, tol);
-}
+using apm::test::expect_vec;
 
 Vec3 quad_normal(const apm::Quad& q) {
     return apm::normalize(apm::cross(q.edge1, q.edge2));

@@ -13,6 +13,7 @@
 #include "engine/scene/mitsuba_xml.h"
 #include "engine/scene/scene.h"
 #include "tests/support/files.h"
+#include "tests/support/vectors.h"
 
 using apm::SceneError;
 using apm::Vec3;
@@ -61,11 +62,7 @@ int line_of(const std::string& text, const std::string& needle) {
     return 1 + int(std::count(text.begin(), text.begin() + long(at), '\n'));
 }
 
-void expect_vec(Vec3 got, Vec3 want, float tol = 1e-6f) {
-    EXPECT_NEAR(got.x, want.x, tol);
-    EXPECT_NEAR(got.y, want.y, tol);
-    EXPECT_NEAR(got.z, want.z, tol);
-}
+using apm::test::expect_vec;
 
 Vec3 unit(Vec3 v) { return apm::normalize(v); }
 

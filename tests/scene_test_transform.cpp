@@ -8,6 +8,7 @@
 
 #include "engine/scene/scene.h"
 #include "engine/scene/transform.h"
+#include "tests/support/vectors.h"
 
 using apm::SceneError;
 using apm::Vec3;
@@ -34,11 +35,7 @@ std::string error_of(const std::string& yaml) {
     return "(loaded without error)";
 }
 
-void expect_vec(Vec3 got, Vec3 want, float tol = 1e-6f) {
-    EXPECT_NEAR(got.x, want.x, tol);
-    EXPECT_NEAR(got.y, want.y, tol);
-    EXPECT_NEAR(got.z, want.z, tol);
-}
+using apm::test::expect_vec;
 
 // A rotation about +y by `deg` degrees, written out by hand (not Rodrigues' formula):
 // +z turns towards +x.

@@ -63,7 +63,8 @@ const std::set<std::string_view> kPropertyTags = {"float",  "integer", "boolean"
                                                   "string", "rgb",     "spectrum",
                                                   "point",  "vector",  "transform"};
 
-struct Material {
+// A YAML material entry converted from one BSDF element (not the kernels' Material).
+struct MaterialEntry {
     std::string name;
     std::string type;  // the YAML material type
     struct Value {
@@ -161,13 +162,13 @@ class Converter {
     void read_shape(Node shape);
     void read_point_light(Node emitter);
     Node resolve_ref(Node ref) const;
-    const Material& material_of(Node bsdf);
+    const MaterialEntry& material_of(Node bsdf);
     std::string unique_name(std::string name) {
         while (material_names_.count(name)) name += "'";
         material_names_.insert(name);
         return name;
     }
-    Material material_spec(Node bsdf, int depth);
+    MaterialEntry material_spec(Node bsdf, int depth);
     bool is_black_diffuse(Node bsdf);
 
     const std::string& xml_;
@@ -177,7 +178,7 @@ class Converter {
     std::map<std::string, std::string> params_;     // <default> name -> value
     std::map<std::string, Node> ids_;               // top-level objects by id
     std::map<const void*, size_t> material_index_;  // BSDF element -> materials_
-    std::vector<Material> materials_;
+    std::vector<MaterialEntry> materials_;
     std::set<std::string> material_names_, used_materials_;
     std::vector<std::string> warnings_;
     std::string default_material_;
@@ -692,17 +693,17 @@ void Converter::read_sensor(Node sensor) {
 
 // Whether a BSDF is a black diffuse one (the absorber apm-engine's area lights are).
 bool Converter::is_black_diffuse(Node bsdf) {
-    const Material& m = material_of(bsdf);
+    const MaterialEntry& m = material_of(bsdf);
     if (m.type != "diffuse") return false;
     for (const auto& v : m.values)
         if (v.key == "albedo") return v.value == "[0, 0, 0]";
     return false;
 }
 
-const Material& Converter::material_of(Node bsdf) {
+const MaterialEntry& Converter::material_of(Node bsdf) {
     const auto it = material_index_.find(bsdf.internal_object());
     if (it != material_index_.end()) return materials_[it->second];
-    Material m = material_spec(bsdf, 0);
+    MaterialEntry m = material_spec(bsdf, 0);
     m.line = line_of(bsdf);
     m.name = unique_name(has(bsdf, "id") ? std::string(bsdf.attribute("id").value())
                                          : fmt::format("{} (line {})", m.type, m.line));
@@ -711,11 +712,11 @@ const Material& Converter::material_of(Node bsdf) {
     return materials_.back();
 }
 
-Material Converter::material_spec(Node bsdf, int depth) {
+MaterialEntry Converter::material_spec(Node bsdf, int depth) {
     allow_attributes(bsdf, {"type", "id", "name"});
     const std::string type = required(bsdf, "type");
     Props p = properties(bsdf);
-    Material m;
+    MaterialEntry m;
     const auto colour = [&](const char* key, const char* prop,
                             std::array<double, 3> fallback) {
         int line = line_of(bsdf);
@@ -1047,7 +1048,7 @@ MitsubaYaml Converter::run() {
     // Materials in order of first use; those only lights used are left out (the lights
     // are apm-engine's own black absorbers).
     out.line(0, "materials:", line_of(scene));
-    for (const Material& m : materials_) {
+    for (const MaterialEntry& m : materials_) {
         if (!used_materials_.count(m.name)) continue;
         out.line(2, YamlWriter::quote(m.name) + ":", m.line);
         out.entry(4, "type", m.type, m.line);
