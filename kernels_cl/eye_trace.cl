@@ -114,6 +114,18 @@ __kernel void Eye_Inspect(__global const BvhNode* nodes, __global const Prim* pr
     }
 }
 
+// Russian roulette for a specular branch whose throughput fell below `threshold`: it
+// goes on with probability luminance / threshold, its throughput divided by that, so
+// the chain stays unbiased (dropping it would darken glass and mirrors in every pass
+// alike, a bias that no number of progressive passes removes).
+APM_INLINE bool Eye_Survives(float3* throughput, float threshold, Rng* rng) {
+    float l = Luminance(*throughput);
+    if (l >= threshold) return true;
+    if (!(l > 0.0f) || Rng_Next(rng) * threshold >= l) return false;
+    *throughput *= threshold / l;
+    return true;
+}
+
 // One work-item per sub-sample of the tile. sample_pixel[s] is its pixel;
 // sample_sub[s] = APM_SUBSAMPLE_PACK(sub-sample index, side): a supersampled pixel has
 // side = n and n x n stratified, jittered sub-samples; a pixel that is not has side = 1
@@ -199,14 +211,14 @@ __kernel void Eye_Trace(__global const BvhNode* nodes, __global const Prim* prim
         bool refracts = spec.fresnel < 1.0f;
         float3 refr_t = refracts ? br.throughput * (1.0f - spec.fresnel) * F3(m->color0)
                                  : (float3)(0.0f);
-        if (refracts && Luminance(refr_t) >= params.min_throughput &&
+        if (refracts && Eye_Survives(&refr_t, params.min_throughput, &rng) &&
             sp < APM_EYE_STACK) {
             Specular_Continue(xh, err, ray.d, n, spec, true, &stack[sp].o, &stack[sp].d);
             stack[sp].throughput = refr_t;
             stack[sp].depth = br.depth + 1;
             ++sp;
         }
-        if (Luminance(refl_t) >= params.min_throughput && sp < APM_EYE_STACK) {
+        if (Eye_Survives(&refl_t, params.min_throughput, &rng) && sp < APM_EYE_STACK) {
             Specular_Continue(xh, err, ray.d, n, spec, false, &stack[sp].o, &stack[sp].d);
             stack[sp].throughput = refl_t;
             stack[sp].depth = br.depth + 1;

@@ -48,7 +48,7 @@ lights:
 photons: {caustic: 25000, global: 500000, k: 100, max_radius: 0.06, filter: cone, cone_k: 1.1, max_bounces: 16}
 
 # m = 8 x 8 stratified light samples, n x n = 4 x 4 anti-aliasing sub-samples, both modes.
-sampling: {light_samples: 64, aa: 4, max_specular_depth: 8, min_throughput: 0.01}
+sampling: {light_samples: 64, aa: 4, max_specular_depth: 32, min_throughput: 0.01}
 
 output: {exposure: 0}
 

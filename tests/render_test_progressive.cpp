@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <csignal>
+#include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <numeric>
@@ -206,32 +207,28 @@ struct Reference {
 const std::vector<Override> kConvergenceSize = {{"image.width", "40"},
                                                 {"image.height", "60"}};
 
-const Reference& small_reference() {
-    static const Reference ref = [] {
-        Scene scene =
-            load_scene(APM_SOURCE_DIR "/scenes/cornell.yaml", {kConvergenceSize[0],
-                                                               kConvergenceSize[1],
-                                                               {"mode", "reference"},
-                                                               {"sampling.spp", "2048"},
-                                                               {"seed", "1000"}});
-        ClContext cl;
-        Reference r{render(scene, make_plan(scene), cl)};
-        const auto& f = r.render.frame;
-        for (size_t k = 0; k < f.beauty.size(); ++k)
-            r.noise += f.variance[k] / (double(f.beauty[k]) * f.beauty[k] + 0.01);
-        r.noise /= static_cast<double>(f.beauty.size());
-        return r;
-    }();
-    return ref;
+Reference small_reference() {
+    Scene scene =
+        load_scene(APM_SOURCE_DIR "/scenes/cornell.yaml", {kConvergenceSize[0],
+                                                           kConvergenceSize[1],
+                                                           {"mode", "reference"},
+                                                           {"sampling.spp", "8192"},
+                                                           {"seed", "1000"}});
+    ClContext cl;
+    Reference r{render(scene, make_plan(scene), cl)};
+    const auto& f = r.render.frame;
+    for (size_t k = 0; k < f.beauty.size(); ++k)
+        r.noise += f.variance[k] / (double(f.beauty[k]) * f.beauty[k] + 0.01);
+    r.noise /= static_cast<double>(f.beauty.size());
+    return r;
 }
 
 // The error against the reference path tracer falls as the passes grow: relMSE of the
 // running mean after 1, 2, 4, 8 and 16 passes, less the reference's own noise, has a
 // log-log slope below zero by more than three standard errors of the fit, and 16
 // passes are at least 2x below 1. Fixed seeds make it deterministic.
-void expect_error_falls_with_the_passes(const char* indirect) {
+void expect_error_falls_with_the_passes(const Reference& ref, const char* indirect) {
     SCOPED_TRACE(indirect);
-    const Reference& ref = small_reference();
     Scene scene =
         load_scene(APM_SOURCE_DIR "/scenes/cornell.yaml", {kConvergenceSize[0],
                                                            kConvergenceSize[1],
@@ -252,8 +249,12 @@ void expect_error_falls_with_the_passes(const char* indirect) {
         return false;
     });
     ASSERT_EQ(log_n.size(), 5u);
-    // The reference is good enough to measure with: its noise well below the error.
-    EXPECT_LT(ref.noise, 0.2 * last) << "reference noise " << ref.noise;
+    // The reference is good enough to measure with: its noise's share is subtracted as
+    // its expectation, and that share's own spread over the image's N values,
+    // noise * sqrt(2 / N), is well below the error left.
+    const double spread =
+        ref.noise * std::sqrt(2.0 / static_cast<double>(ref.render.frame.beauty.size()));
+    EXPECT_LT(spread, 0.1 * last) << "reference noise " << ref.noise;
     EXPECT_LT(last, 0.5 * first) << "relMSE at 1 pass " << first << ", at 16 " << last;
     const double mx = std::accumulate(log_n.begin(), log_n.end(), 0.0) / 5,
                  my = std::accumulate(log_e.begin(), log_e.end(), 0.0) / 5;
@@ -272,23 +273,16 @@ void expect_error_falls_with_the_passes(const char* indirect) {
     EXPECT_LT(slope + 3 * stderr_slope, 0.0)
         << "slope " << slope << " +- " << stderr_slope << ", relMSE at 1 pass " << first
         << ", at 16 passes " << last;
+    std::printf("%s: relMSE %.6f after 1 pass, %.6f after 16, slope %.3f +- %.3f\n",
+                indirect, first, last, slope, stderr_slope);
 }
 
+// Both indirect estimators in one test, so that the reference (8192 paths a pixel, so
+// that its noise stays below the error of 16 passes) is rendered once.
 TEST(Progressive, ErrorAgainstTheReferenceFallsWithThePasses) {
-    expect_error_falls_with_the_passes("direct");
-}
-
-// Disabled: final gathering converges too slowly for this test yet. Measured on this
-// image (40 x 60, relMSE less the reference's noise), after the records' leave-one-out
-// estimate and the jittered single-sample pixels: 0.0158 after 1 pass, 0.0124 after 16,
-// a log-log slope of -0.083 +- 0.029 (the test asks for a slope below zero by three
-// standard errors). Before those two fixes: 0.0124, 0.0116, and 0.0143 after 64 passes.
-// The likely remaining cause (not yet tested): a gather ray reads its nearest record,
-// and the records are every record_stride-th photon of the pass, so their spacing, and
-// the nearest-record bias with it, is the same in every pass and does not shrink with
-// the radius (record_stride 1 lowered the error, 0.0103 after 16 passes).
-TEST(Progressive, DISABLED_ErrorAgainstTheReferenceFallsWithThePassesFinalGather) {
-    expect_error_falls_with_the_passes("final_gather");
+    const Reference ref = small_reference();
+    expect_error_falls_with_the_passes(ref, "direct");
+    expect_error_falls_with_the_passes(ref, "final_gather");
 }
 
 // The stats of a progressive render: its passes, each pass's radius of both maps on

@@ -88,7 +88,7 @@ TEST(SceneDefaults, MinimalSceneGetsEveryDefault) {
     EXPECT_EQ(s.photons.max_bounces, 16);
     EXPECT_EQ(s.sampling.light_samples, 64);
     EXPECT_EQ(s.sampling.aa, 4);
-    EXPECT_EQ(s.sampling.max_specular_depth, 8);
+    EXPECT_EQ(s.sampling.max_specular_depth, 32);
     EXPECT_FLOAT_EQ(s.sampling.min_throughput, 0.01f);
     EXPECT_FLOAT_EQ(s.output.exposure, 0);
     EXPECT_EQ(s.mode, apm::Mode::Adaptive);
@@ -112,7 +112,7 @@ TEST(SceneDefaults, SettingsJsonHoldsEveryEffectiveSetting) {
         "camera": {"position": [0, 0, 5], "look_at": [0, 0, 0], "up": [0, 1, 0], "fov": 40},
         "photons": {"caustic": 25000, "global": 500000, "k": 100, "max_radius": 0.1,
                     "filter": "cone", "cone_k": 1.1, "max_bounces": 16},
-        "sampling": {"light_samples": 64, "aa": 4, "max_specular_depth": 8,
+        "sampling": {"light_samples": 64, "aa": 4, "max_specular_depth": 32,
                      "min_throughput": 0.01, "spp": 16, "max_depth": 64, "rr_depth": 3},
         "adaptive": {"photons": true, "light": true, "aa": true, "order": 1,
                      "caustic": 5000, "global": 100000, "split": 2, "max_depth": 3,

@@ -101,9 +101,9 @@ std::vector<Vec3> FinalGather::gather(const std::vector<abi::HitRecord>& points,
                     // Where no record agrees (a corner, a thin object): the global map.
                     const Vec3 x = vec(g.position), n = vec(g.normal);
                     Vec3 irr;
-                    if (!records_.lookup(x, n, irr)) {
+                    if (!lookup_records() || !records_.lookup(x, n, irr)) {
                         irr = map_.irradiance(x, n, estimate_);
-                        ++misses[i];
+                        if (lookup_records()) ++misses[i];
                     }
                     sum = sum + vec(g.weight) * vec(materials_[g.material].color0) * irr;
                 }

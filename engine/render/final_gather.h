@@ -49,6 +49,13 @@ class FinalGather {
     size_t memory_bytes() const { return map_.memory_bytes() + records_.memory_bytes(); }
 
   private:
+    // Whether gather rays read the nearest precomputed record. A progressive pass (a
+    // fixed radius) reads the fixed-radius estimate at the gather hit itself instead:
+    // the records are every record_stride-th photon of the pass, so the nearest one
+    // lies as far in every pass and its displacement is a bias that shrinking the
+    // radius does not remove (docs/METHOD.md, "Progressive passes").
+    bool lookup_records() const { return !(estimate_.fixed_radius > 0); }
+
     template <class Hit, class Kernel>
     std::vector<Hit> launch(Kernel& kernel, size_t points, const cl::Buffer& in,
                             const cl::Buffer* primaries) const;

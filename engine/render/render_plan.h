@@ -25,7 +25,7 @@ struct EyeSettings {
     bool aa_midpoints = false;    // AA predicts at the pixel's edge midpoints too
     int aa_n = 1;                 // n x n sub-samples for a supersampled pixel
     int light_samples_x = 1, light_samples_y = 1;  // m = x * y stratified samples
-    int max_specular_depth = 8;
+    int max_specular_depth = 32;
     float min_throughput = 0.01f;
     float highlight_threshold = 0.1f;
     uint32_t seed = 1;

@@ -116,8 +116,8 @@ struct PhotonSettings {
 struct SamplingSettings {
     int light_samples = 64;  // m stratified area-light samples (a perfect square)
     int aa = 4;              // n: n x n stratified sub-samples per pixel
-    int max_specular_depth = 8;
-    float min_throughput = 0.01f;  // eye specular branches below this are dropped
+    int max_specular_depth = 32;
+    float min_throughput = 0.01f;  // eye specular branches below this: Russian roulette
     // Reference mode (the path tracer) only:
     int spp = 16;        // paths per pixel
     int max_depth = 64;  // scattering vertices per path at most (1: direct light only)

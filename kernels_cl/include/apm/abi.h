@@ -190,7 +190,7 @@ typedef struct EyeParams {
     int aa_n;         // n: n x n stratified sub-samples for a supersampled pixel
     int max_hits;     // hit-record slots per sub-sample
     int max_specular_depth;
-    float min_throughput;  // specular branches below this weight are dropped
+    float min_throughput;  // specular branches below this weight: Russian roulette
     uint seed;
     int num_lights;
     int light_samples_x;  // m = light_samples_x * light_samples_y stratified samples
