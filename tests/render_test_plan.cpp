@@ -46,6 +46,35 @@ TEST(RenderPlan, ConventionalModeUsesTheUniformBudgetsAndNoPrediction) {
     EXPECT_EQ(p.to_json()["indirect"], "direct");
 }
 
+// indirect: auto is the irradiance cache in a single-pass adaptive render, and the
+// direct estimate in conventional mode and in any progressive render, where the cache
+// would not converge; a cache asked for with passes is kept, with a warning that says so.
+TEST(RenderPlan, AutoIndirectIsTheCacheOnlyInASinglePassAdaptiveRender) {
+    auto plan = [](std::vector<Override> ov) {
+        return make_plan(cornell(std::move(ov)));
+    };
+    RenderPlan p = plan({});
+    EXPECT_EQ(p.indirect, IndirectEstimator::FinalGather);
+    EXPECT_TRUE(p.final_gather.cache);
+    EXPECT_TRUE(p.warnings.empty());
+    for (const Override& progressive :
+         {Override{"progressive.passes", "4"}, Override{"progressive.time", "10"}}) {
+        p = plan({progressive});
+        EXPECT_EQ(p.indirect, IndirectEstimator::Direct) << progressive.path;
+        EXPECT_FALSE(p.final_gather.cache) << progressive.path;
+    }
+    EXPECT_EQ(plan({{"mode", "conventional"}}).indirect, IndirectEstimator::Direct);
+    p = plan({{"progressive.passes", "4"},
+              {"indirect", "final_gather"},
+              {"final_gather.cache", "true"}});
+    EXPECT_TRUE(p.final_gather.cache);
+    ASSERT_EQ(p.warnings.size(), 1u);
+    EXPECT_NE(p.warnings[0].find("final_gather.cache with progressive passes"),
+              std::string::npos);
+    EXPECT_TRUE(plan({{"progressive.passes", "4"}, {"indirect", "final_gather"}})
+                    .warnings.empty());
+}
+
 TEST(RenderPlan, StagesReadThePlanNotTheScene) {
     Scene scene = cornell({{"photons.global", "2000"},
                            {"photons.caustic", "200"},

@@ -30,9 +30,12 @@ RenderPlan make_plan(const Scene& scene, int threads) {
     p.integrator = reference ? IntegratorKind::Reference : IntegratorKind::PhotonMapping;
     // Auto: the irradiance cache in adaptive mode, where it beats the direct estimate at
     // equal time (docs/PERFORMANCE.md, "Error against time"); conventional mode keeps
-    // the paper's direct estimate.
-    const bool auto_cache =
-        scene.indirect == IndirectEstimator::Auto && scene.mode == Mode::Adaptive;
+    // the paper's direct estimate. A progressive render takes the direct estimate too:
+    // the cache's interpolation is an error that passes do not remove, and its passes
+    // are the cheapest of the consistent estimators' (docs/PERFORMANCE.md, "Progressive
+    // convergence").
+    const bool auto_cache = scene.indirect == IndirectEstimator::Auto &&
+                            scene.mode == Mode::Adaptive && !scene.progressive.enabled();
     p.indirect = scene.indirect != IndirectEstimator::Auto ? scene.indirect
                  : auto_cache ? IndirectEstimator::FinalGather
                               : IndirectEstimator::Direct;
@@ -112,6 +115,13 @@ RenderPlan make_plan(const Scene& scene, int threads) {
     p.final_gather = {square_side(rays), rays / square_side(rays),
                       fg.record_stride,  fg.cache || auto_cache,
                       fg.cache_spacing,  fg.cache_threshold};
+    if (fg.cache && p.indirect == IndirectEstimator::FinalGather &&
+        scene.progressive.enabled())
+        p.warnings.push_back(
+            "final_gather.cache with progressive passes: the passes average, but the "
+            "cache's interpolation between its records stays; the render converges to "
+            "it, not to the exact image (indirect: final_gather without the cache, or "
+            "direct, converge)");
     return p;
 }
 

@@ -71,7 +71,7 @@ struct RenderPlan {
     // Every field, with the scene file's names for enumerations.
     nlohmann::json to_json() const;
     // More than one pass or a time budget: fixed-radius passes averaged (docs/METHOD.md).
-    bool is_progressive() const { return progressive.passes > 1 || progressive.time > 0; }
+    bool is_progressive() const { return progressive.enabled(); }
 };
 
 // Resolves the plan of `scene`; threads = 0 means all cores.

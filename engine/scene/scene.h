@@ -153,6 +153,7 @@ struct ProgressiveSettings {
     float alpha = 2.0f / 3.0f;  // r_i^2 = r_{i-1}^2 (i - 1 + alpha) / i
     float radius = 0;  // r_1 of both maps; 0 = each map's mean k-nearest radius, pass 1
     PassDecisions decisions = PassDecisions::Repredict;
+    bool enabled() const { return passes > 1 || time > 0; }
 };
 
 // indirect: final_gather (docs/METHOD.md §9).
