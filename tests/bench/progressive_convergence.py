@@ -28,7 +28,9 @@ holds it (flock), so that builds beside it do not share its cores.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import datetime
+import fcntl
 import hashlib
 import json
 import math
@@ -71,6 +73,27 @@ class Checkpoint:
     flip: float = math.nan
 
 
+@contextlib.contextmanager
+def cpu_lock():
+    """Holds APM_CPU_LOCK (if set) around in-process work, as LOCK does for engine runs."""
+    if not os.environ.get("APM_CPU_LOCK"):
+        yield
+        return
+    with open(os.environ["APM_CPU_LOCK"], "a") as f:
+        fcntl.flock(f, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(f, fcntl.LOCK_UN)
+
+
+def engine_path(given: str | None) -> Path:
+    path = Path(given) if given else ROOT / "build" / "engine" / "apm-engine"
+    if not path.is_file():
+        sys.exit(f"error: no engine at {path}: build it first (README, Quick start)")
+    return path
+
+
 def sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
@@ -85,18 +108,19 @@ def size_args(sets: list[str]) -> list[str]:
     return [a for s in sets for a in ("--set", s)]
 
 
-def reference(engine: Path, out: Path, spp: int,
-              sets: list[str]) -> tuple[table1.Run, float]:
-    table1.ENGINE = engine
-    ref_args = table1.reference_args(spp)
-    key = table1.reference_key(SCENE, sets, ref_args)
-    exr = out / f"cornell_reference_{key}.exr"
+def reference(out: Path, spp: int, sets: list[str]) -> tuple[table1.Run, float]:
+    """The path-traced reference, rendered in-process as Table 1's is and cached by its
+    key (the engine's identity, the scene and every setting)."""
+    settings = table1.reference_settings(spp)
+    overrides = table1.parse_sets(sets)
+    exr = out / f"cornell_reference_{table1.reference_key(SCENE, overrides, settings)}.exr"
     if not exr.is_file():
         print(f"progressive: reference, {spp} spp (cached afterwards)", file=sys.stderr)
-        engine_run([str(engine), "render", SCENE, "-o", str(exr), "--quiet"] +
-                   size_args(sets) + ref_args)
-    ref = table1.Run("reference", exr, json.loads(exr.with_suffix(".stats.json").read_text()),
-                     metrics.read_rgb(exr))
+        with cpu_lock():
+            ref = table1.render(SCENE, exr, settings, overrides)
+    else:
+        ref = table1.Run("reference", exr, json.loads(exr.with_suffix(".stats.json").read_text()),
+                         metrics.read_rgb(exr))
     return ref, table1.reference_noise(ref)
 
 
@@ -316,7 +340,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--chart", default="out/bench/progressive_convergence.png")
     args = parser.parse_args(argv)
     args.argv = argv if argv is not None else sys.argv[1:]
-    engine = table1.engine_path(args.engine)
+    engine = engine_path(args.engine)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 
@@ -327,7 +351,7 @@ def main(argv: list[str] | None = None) -> int:
         args.size_text = f"{args.width} × {height} (the scene is 300 × 450)"
     else:
         args.size_text = "its own size (300 × 450)"
-    ref, noise = reference(engine, out, args.reference_spp, sets)
+    ref, noise = reference(out, args.reference_spp, sets)
     print("progressive: single-pass adaptive default", file=sys.stderr)
     single_exr = out / "progressive_single.exr"
     engine_run([str(engine), "render", SCENE, "-o", str(single_exr), "--quiet"] +
