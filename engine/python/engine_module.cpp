@@ -5,6 +5,7 @@
 #include <pybind11/stl.h>
 
 #include <cstdlib>
+#include <cstring>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -14,10 +15,12 @@
 #include <vector>
 
 #include "engine/cl/cl_context.h"
+#include "engine/job/pass_render.h"
 #include "engine/job/render_job.h"
 #include "engine/log/logging.h"
 #include "engine/output/layers.h"
 #include "engine/render/cancel.h"
+#include "engine/scene/input_file.h"
 #include "engine/scene/scene.h"
 
 namespace py = pybind11;
@@ -88,8 +91,63 @@ Device& device(const std::string& spec, int threads) {
 // A render's result, shared by the arrays that view its layers.
 struct PyRender {
     std::shared_ptr<const apm::RenderResult> result;
-    float exposure = 0;  // the scene's, for PNG and JPEG previews
+    float exposure = 0;        // the scene's, for PNG and JPEG previews
+    std::string render_stats;  // a farmed-out pass (render_pass): the render's own stats
 };
+
+// A render as picklable state, for apm.distributed's workers: every layer, the stats,
+// the camera and the radii; not the photons (the dump is the driver's business).
+py::tuple render_state(const PyRender& r) {
+    const apm::RenderResult& res = *r.result;
+    py::list layers;
+    for (const apm::FrameLayer& layer : apm::kFrameLayers) {
+        const std::vector<float>& v = res.frame.*layer.data;
+        layers.append(
+            py::bytes(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(float)));
+    }
+    return py::make_tuple(
+        res.frame.width, res.frame.height, layers, res.stats.dump(),
+        py::bytes(reinterpret_cast<const char*>(&res.camera), sizeof res.camera),
+        res.caustic_radius, res.global_radius, res.interrupted, r.exposure,
+        r.render_stats);
+}
+
+PyRender render_from_state(const py::tuple& t) {
+    if (t.size() != 10) throw std::runtime_error("apm._engine.Render: bad pickle state");
+    auto res = std::make_shared<apm::RenderResult>();
+    res->frame.width = t[0].cast<int>();
+    res->frame.height = t[1].cast<int>();
+    const py::list layers = t[2];
+    size_t i = 0;
+    for (const apm::FrameLayer& layer : apm::kFrameLayers) {
+        const std::string b = layers[i++].cast<std::string>();
+        std::vector<float>& v = res->frame.*layer.data;
+        v.resize(b.size() / sizeof(float));
+        std::memcpy(v.data(), b.data(), v.size() * sizeof(float));
+    }
+    res->stats = nlohmann::json::parse(t[3].cast<std::string>());
+    const std::string camera = t[4].cast<std::string>();
+    if (camera.size() != sizeof res->camera)
+        throw std::runtime_error("apm._engine.Render: bad camera in pickle state");
+    std::memcpy(&res->camera, camera.data(), sizeof res->camera);
+    res->caustic_radius = t[5].cast<float>();
+    res->global_radius = t[6].cast<float>();
+    res->interrupted = t[7].cast<bool>();
+    return {std::move(res), t[8].cast<float>(), t[9].cast<std::string>()};
+}
+
+// The last PassRenderer of this process (apm.distributed's worker): a scene's passes
+// reuse its BVH, buffers and kernels; another key (scene, overrides, device) replaces
+// it.
+struct PassCache {
+    std::mutex lock;
+    std::string key;
+    std::unique_ptr<apm::PassRenderer> renderer;
+};
+PassCache& pass_cache() {
+    static auto* cache = new PassCache;  // never freed, like the devices
+    return *cache;
+}
 
 // A read-only buffer over one layer of a result (numpy.asarray makes it an array
 // without a copy; the array keeps this, and so the result, alive).
@@ -154,7 +212,7 @@ PyRender render(const PyScene& s, const Overrides& extra, int threads,
         error->restore();
         throw py::error_already_set();
     }
-    return {std::move(result), scene.output.exposure};
+    return {std::move(result), scene.output.exposure, {}};
 }
 
 void write_outputs(const PyRender& r, const std::vector<std::string>& images,
@@ -164,6 +222,52 @@ void write_outputs(const PyRender& r, const std::vector<std::string>& images,
     writer.prepare();
     writer.write(*r.result, r.exposure);
 }
+
+PyRender render_pass(const PyScene& s, const Overrides& extra, const std::string& key,
+                     int index, float r1_caustic, float r1_global, int threads,
+                     const std::string& device_spec) {
+    apm::Scene scene = scene_errors([&] { return load_from(s, extra); });
+    auto result = std::make_shared<apm::RenderResult>();
+    std::string render_stats;
+    {
+        py::gil_scoped_release release;
+        Device& d = device(device_spec, threads);
+        std::lock_guard lock(d.lock);
+        PassCache& cache = pass_cache();
+        std::lock_guard cache_lock(cache.lock);
+        if (!cache.renderer || cache.key != key) {
+            cache.renderer.reset();  // its device buffers go before the next one's
+            cache.renderer = std::make_unique<apm::PassRenderer>(scene, threads, *d.cl);
+            cache.key = key;
+        }
+        *result = cache.renderer->render(index, r1_caustic, r1_global);
+        render_stats = cache.renderer->render_stats().dump();
+    }
+    return {std::move(result), scene.output.exposure, std::move(render_stats)};
+}
+
+// PassMean for Python: passes added in index order, the mean as a Render.
+struct PyPassMean {
+    float alpha;
+    std::unique_ptr<apm::PassMean> mean;
+    float exposure = 0;
+    nlohmann::json patch = nlohmann::json::object();
+
+    void add(const PyRender& pass, int index, double seconds) {
+        if (!mean) {
+            mean = std::make_unique<apm::PassMean>(
+                alpha, nlohmann::json::parse(pass.render_stats), pass.result->camera);
+            mean->merge_stats(patch);
+            exposure = pass.exposure;
+        }
+        apm::RenderResult copy = *pass.result;
+        mean->add(std::move(copy), index, seconds);
+    }
+    void need() const {
+        if (!mean || mean->passes() == 0)
+            throw std::runtime_error("PassMean: no pass added");
+    }
+};
 
 }  // namespace
 
@@ -190,6 +294,16 @@ PYBIND11_MODULE(_engine, m) {
         },
         py::arg("path"), py::arg("text"), py::arg("overrides"));
 
+    m.def(
+        "scene_files",
+        [](const std::string& path, std::optional<std::string> text,
+           const Overrides& overrides) {
+            apm::InputFileLog log;
+            PyScene s{path, std::move(text), overrides, {}};
+            scene_errors([&] { return load_from(s, {}); });
+            return log.files;
+        },
+        py::arg("path"), py::arg("text"), py::arg("overrides"));
     py::class_<LayerView>(m, "LayerView", py::buffer_protocol())
         .def_buffer([](const LayerView& v) {
             std::vector<py::ssize_t> strides(v.shape.size());
@@ -208,8 +322,43 @@ PYBIND11_MODULE(_engine, m) {
         .def("stats_json", [](const PyRender& r) { return r.result->stats.dump(); })
         .def_property_readonly("interrupted",
                                [](const PyRender& r) { return r.result->interrupted; })
+        .def_property_readonly("caustic_radius",
+                               [](const PyRender& r) { return r.result->caustic_radius; })
+        .def_property_readonly("global_radius",
+                               [](const PyRender& r) { return r.result->global_radius; })
+        .def(py::pickle(&render_state, &render_from_state))
         .def("write", &write_outputs, py::arg("images"), py::arg("layers"),
              py::arg("stats"), py::arg("dump_photons"));
+    m.def("render_pass", &render_pass, py::arg("scene"), py::arg("overrides"),
+          py::arg("key"), py::arg("index"), py::arg("r1_caustic"), py::arg("r1_global"),
+          py::arg("threads"), py::arg("device"));
+    py::class_<PyPassMean>(m, "PassMean")
+        .def(py::init([](float alpha) {
+                 return PyPassMean{alpha, nullptr};
+             }),
+             py::arg("alpha"))
+        .def("add", &PyPassMean::add, py::arg("pass_"), py::arg("index"),
+             py::arg("seconds"))
+        .def_property_readonly(
+            "passes", [](const PyPassMean& p) { return p.mean ? p.mean->passes() : 0; })
+        .def("merge_stats",
+             [](PyPassMean& p, const std::string& patch) {
+                 const auto j = nlohmann::json::parse(patch);
+                 p.patch.merge_patch(j);
+                 if (p.mean) p.mean->merge_stats(j);
+             })
+        .def("mean",
+             [](const PyPassMean& p) {
+                 p.need();
+                 return PyRender{
+                     std::make_shared<apm::RenderResult>(p.mean->mean()), p.exposure, {}};
+             })
+        .def("finish", [](PyPassMean& p, const std::string& stopped_by) {
+            p.need();
+            auto r = std::make_shared<apm::RenderResult>(p.mean->finish(stopped_by));
+            p.mean.reset();
+            return PyRender{std::move(r), p.exposure, {}};
+        });
     m.def("render", &render, py::arg("scene"), py::arg("overrides"), py::arg("threads"),
           py::arg("device"), py::arg("progress"));
     m.def(

@@ -61,6 +61,66 @@ float pass_radius(float r1, int index, float alpha) {
     return static_cast<float>(std::sqrt(r2));
 }
 
+PassSpec progressive_pass(const RenderPlan& plan, int index, float r1_caustic,
+                          float r1_global) {
+    const ProgressiveSettings& pg = plan.progressive;
+    PassSpec pass{index, pass_seed(plan.seed, index)};
+    const float r1 = pg.radius > 0 ? pg.radius : kAutoRadius;
+    pass.caustic_radius = index == 1 ? r1 : pass_radius(r1_caustic, index, pg.alpha);
+    pass.global_radius = index == 1 ? r1 : pass_radius(r1_global, index, pg.alpha);
+    return pass;
+}
+
+PassMean::PassMean(float alpha, nlohmann::json render_stats, const abi::Camera& camera)
+    : alpha_(alpha), render_stats_(std::move(render_stats)), camera_(camera) {}
+
+void PassMean::add(RenderResult&& r, int index, double seconds) {
+    (void)index;  // the mean weighs passes by their count, whatever their index
+    ++done_;
+    pass_s_.push_back(seconds);
+    pass_photons_.push_back(stored_photons(r.stats));
+    radii_c_.push_back(r.caustic_radius);
+    radii_g_.push_back(r.global_radius);
+    add_numbers(pixel_sums_, r.stats["pixels"]);
+    if (done_ == 1) {
+        mean_ = std::move(r);
+    } else {
+        mean_.frame.accumulate_mean(r.frame, done_);
+        for (const char* key : {"photons", "rays", "time_s"})
+            add_numbers(mean_.stats[key], r.stats[key]);
+        // The photon dump holds the last pass's photons.
+        mean_.caustic_photons = std::move(r.caustic_photons);
+        mean_.global_photons = std::move(r.global_photons);
+    }
+    // Pixel counts, like the refine.* layers, are the per-pass mean.
+    for (auto it = pixel_sums_.begin(); it != pixel_sums_.end(); ++it)
+        mean_.stats["pixels"][it.key()] =
+            it.key() == "total" ? mean_.stats["pixels"]["total"].get<long long>()
+                                : std::llround(it->get<double>() / done_);
+    mean_.stats["progressive"] = {
+        {"passes", done_},
+        {"alpha", alpha_},
+        {"radius", {{"caustic", radii_c_}, {"global", radii_g_}}},
+        {"pass_seconds", pass_s_},
+        {"pass_photons_stored", pass_photons_},
+        {"stopped_by", "passes"}};
+    mean_.stats.merge_patch(render_stats_);
+    mean_.camera = camera_;
+}
+
+void PassMean::merge_stats(const nlohmann::json& patch) {
+    render_stats_.merge_patch(patch);
+    if (done_ > 0) mean_.stats.merge_patch(patch);
+}
+
+RenderResult PassMean::finish(const std::string& stopped_by) {
+    mean_.stats["progressive"]["stopped_by"] = stopped_by;
+    // Each pass's variance layer is the variance of its own mean; that of the mean of
+    // n independent passes is their average over n.
+    for (float& v : mean_.frame.variance) v /= static_cast<float>(done_);
+    return std::move(mean_);
+}
+
 RenderResult render_passes(Integrator& integrator, const RenderPlan& plan,
                            const Progress& progress, const PassCallback& on_pass,
                            const nlohmann::json& render_stats, const abi::Camera& camera,
@@ -70,20 +130,13 @@ RenderResult render_passes(Integrator& integrator, const RenderPlan& plan,
     const ProgressiveSettings& pg = plan.progressive;
     const int max_passes = pg.time > 0 && pg.passes == 1 ? kUnboundedPasses : pg.passes;
     const auto start = Clock::now();
-    RenderResult mean;
-    nlohmann::json radii_c = nlohmann::json::array(), radii_g = nlohmann::json::array();
-    nlohmann::json pass_s = nlohmann::json::array(),
-                   pass_photons = nlohmann::json::array();
-    nlohmann::json pixel_sums;
-    float r1_caustic = pg.radius > 0 ? pg.radius : kAutoRadius;
-    float r1_global = r1_caustic;
+    PassMean mean(pg.alpha, render_stats, camera);
+    float r1_caustic = 0, r1_global = 0;
     std::string stopped_by = "passes";
-    int done = 0;
+    bool interrupted = false;
     double done_s = 0;  // when the passes so far were complete
     for (int i = 1; i <= max_passes; ++i) {
-        PassSpec pass{i, pass_seed(plan.seed, i)};
-        pass.caustic_radius = i == 1 ? r1_caustic : pass_radius(r1_caustic, i, pg.alpha);
-        pass.global_radius = i == 1 ? r1_global : pass_radius(r1_global, i, pg.alpha);
+        const PassSpec pass = progressive_pass(plan, i, r1_caustic, r1_global);
         std::string stage;
         Progress pass_progress;
         if (on_status)  // the status shows the pass: the stage and its own fraction
@@ -107,8 +160,8 @@ RenderResult render_passes(Integrator& integrator, const RenderPlan& plan,
         try {
             r = integrator.render_pass(pass, pass_progress);
         } catch (const Interrupted&) {
-            if (done == 0) throw;  // nothing to show: no output at all
-            mean.interrupted = true;
+            if (mean.passes() == 0) throw;  // nothing to show: no output at all
+            interrupted = true;
             stopped_by = "interrupted";
             break;  // the pass in flight is dropped
         }
@@ -116,37 +169,8 @@ RenderResult render_passes(Integrator& integrator, const RenderPlan& plan,
             r1_caustic = r.caustic_radius;
             r1_global = r.global_radius;
         }
-        done = i;
-        pass_s.push_back(since(t_pass));
-        pass_photons.push_back(stored_photons(r.stats));
-        radii_c.push_back(r.caustic_radius);
-        radii_g.push_back(r.global_radius);
-        add_numbers(pixel_sums, r.stats["pixels"]);
-        if (i == 1) {
-            mean = std::move(r);
-        } else {
-            mean.frame.accumulate_mean(r.frame, i);
-            for (const char* key : {"photons", "rays", "time_s"})
-                add_numbers(mean.stats[key], r.stats[key]);
-            // The photon dump holds the last pass's photons.
-            mean.caustic_photons = std::move(r.caustic_photons);
-            mean.global_photons = std::move(r.global_photons);
-        }
-        // Pixel counts, like the refine.* layers, are the per-pass mean.
-        for (auto it = pixel_sums.begin(); it != pixel_sums.end(); ++it)
-            mean.stats["pixels"][it.key()] =
-                it.key() == "total" ? mean.stats["pixels"]["total"].get<long long>()
-                                    : std::llround(it->get<double>() / i);
-        mean.stats["progressive"] = {
-            {"passes", done},
-            {"alpha", pg.alpha},
-            {"radius", {{"caustic", radii_c}, {"global", radii_g}}},
-            {"pass_seconds", pass_s},
-            {"pass_photons_stored", pass_photons},
-            {"stopped_by", stopped_by}};
-        mean.stats.merge_patch(render_stats);
-        mean.camera = camera;
-        if (on_pass && on_pass(mean, done)) {
+        mean.add(std::move(r), i, since(t_pass));
+        if (on_pass && on_pass(mean.mean(), mean.passes())) {
             stopped_by = "callback";
             break;
         }
@@ -156,11 +180,9 @@ RenderResult render_passes(Integrator& integrator, const RenderPlan& plan,
             break;
         }
     }
-    mean.stats["progressive"]["stopped_by"] = stopped_by;
-    // Each pass's variance layer is the variance of its own mean; that of the mean of
-    // n independent passes is their average over n.
-    for (float& v : mean.frame.variance) v /= static_cast<float>(done);
-    return mean;
+    RenderResult result = mean.finish(stopped_by);
+    result.interrupted = interrupted;
+    return result;
 }
 
 }  // namespace apm

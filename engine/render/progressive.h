@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <string>
 
 #include "engine/render/integrator.h"
 #include "engine/render/render_plan.h"
@@ -19,6 +20,42 @@ uint32_t pass_seed(uint32_t seed, int index);
 
 // r_index from r_1: r_i^2 = r_{i-1}^2 (i - 1 + alpha) / i for i >= 2.
 float pass_radius(float r1, int index, float alpha);
+
+// The seed and radii of pass `index` (from 1) of a progressive plan: pass_seed and
+// pass_radius from pass 1's resolved radii `r1_caustic` and `r1_global`
+// (RenderResult::caustic_radius, global_radius), which pass 1 itself ignores.
+PassSpec progressive_pass(const RenderPlan& plan, int index, float r1_caustic,
+                          float r1_global);
+
+// The running mean of a progressive render's passes and their stats, added in pass-index
+// order: the reduction of render_passes and of apm.distributed (docs/SCALING.md), so
+// that both give the same bits.
+class PassMean {
+  public:
+    // `render_stats` and `camera` (the render's own) go into the mean after every pass.
+    PassMean(float alpha, nlohmann::json render_stats, const abi::Camera& camera);
+    // Adds pass number `index`, which took `seconds`, as the passes() + 1-th pass.
+    void add(RenderResult&& pass, int index, double seconds);
+    int passes() const { return done_; }
+    // The mean of the passes so far (at least one), as a checkpoint writes it.
+    const RenderResult& mean() const { return mean_; }
+    // Merged into the stats with render_stats (a section of the caller's own).
+    void merge_stats(const nlohmann::json& patch);
+    // Ends it: records what stopped it ("passes", "time", ...) and makes the variance
+    // layer that of the mean.
+    RenderResult finish(const std::string& stopped_by);
+
+  private:
+    float alpha_;
+    nlohmann::json render_stats_;
+    abi::Camera camera_;
+    RenderResult mean_;
+    nlohmann::json radii_c_ = nlohmann::json::array(), radii_g_ = nlohmann::json::array();
+    nlohmann::json pass_s_ = nlohmann::json::array(),
+                   pass_photons_ = nlohmann::json::array();
+    nlohmann::json pixel_sums_;
+    int done_ = 0;
+};
 
 // Called after every completed pass with the running mean (its stats so far) and the
 // number of passes in it; returning true stops the render there (a target error

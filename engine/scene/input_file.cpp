@@ -15,7 +15,18 @@
 
 namespace apm {
 
+namespace {
+thread_local InputFileLog* active_log = nullptr;
+}  // namespace
+
+InputFileLog::InputFileLog() : outer_(active_log) { active_log = this; }
+InputFileLog::~InputFileLog() { active_log = outer_; }
+
 FileRead read_input_file(const std::filesystem::path& path) {
+    if (active_log) {
+        std::error_code ec;
+        active_log->files.push_back(std::filesystem::absolute(path, ec).string());
+    }
     const auto failed = [] {
         return fmt::format("cannot be read: {}", std::strerror(errno));
     };

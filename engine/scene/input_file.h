@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 namespace apm {
 
@@ -14,5 +15,19 @@ struct FileRead {
 };
 
 FileRead read_input_file(const std::filesystem::path& path);
+
+// While one lives, the absolute paths of the files read_input_file reads on this thread
+// (a scene file and its meshes: what apm.distributed ships to its workers).
+class InputFileLog {
+  public:
+    InputFileLog();
+    ~InputFileLog();
+    InputFileLog(const InputFileLog&) = delete;
+    InputFileLog& operator=(const InputFileLog&) = delete;
+    std::vector<std::string> files;
+
+  private:
+    InputFileLog* outer_;
+};
 
 }  // namespace apm
