@@ -46,6 +46,7 @@ class WorldRecords {
         photons_.clear();
         radius_.clear();
         material_.clear();
+        farthest_ = 0;  // a pass must not depend on the passes before it
         map_ = PhotonMap();
     }
     // A pixel's footprint at x, seen from the camera (along a specular path it is

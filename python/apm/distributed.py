@@ -163,9 +163,16 @@ def _frame_task(b: SceneBundle, frame: tuple, stops: tuple, device: str,
 
 # --- on the driver ----------------------------------------------------------------
 
+def _identity(x):
+    return x
+
+
 def _scatter(client, b: SceneBundle):
-    """The bundle as a future keyed by its hash: sent once; tasks fetch it from there."""
-    return client.scatter({f"apm-scene-{b.key}": b})[f"apm-scene-{b.key}"]
+    """The bundle as a future keyed by its content hash: sent to the scheduler once,
+    made on one worker, fetched from there by every task that needs it. Not
+    client.scatter: scattered data lost with its worker cannot be made again, and every
+    task that needs it would fail; a task's result can."""
+    return client.submit(_identity, b, key=f"apm-scene-{b.key}", pure=True)
 
 
 def _stops(passes: int | None, time: float | None) -> tuple:
@@ -220,9 +227,10 @@ def render(scene: Scene | str | Path | Mapping, client, passes: int | None = Non
     future_b = _scatter(client, b)
     run = hashlib.sha256(f"{b.key}{stops}{dev}{_time.time_ns()}".encode()).hexdigest()[:12]
 
-    def submit(index: int, r1: tuple[float, float]):
+    def submit(index: int, r1: tuple[float, float], attempt: int = 0):
         return client.submit(_pass_task, future_b, stops, index, r1, dev, threads,
-                             key=f"apm-pass-{run}-{index}", retries=retries, pure=False)
+                             key=f"apm-pass-{run}-{index}-{attempt}", retries=retries,
+                             pure=False)
 
     mean = _engine.PassMean(alpha)
     arrived: list[int] = []
@@ -265,12 +273,27 @@ def render(scene: Scene | str | Path | Mapping, client, passes: int | None = Non
 
     checkpoint()
     fill()
+    resubmitted: dict[int, int] = {}
     for f in seq:
         index = index_of.pop(f.key)
-        if f.status == "finished":
-            buffered[index] = f.result()
-        else:
-            buffered[index] = None
+        got = None
+        if os.environ.get("APM_DISTRIBUTED_DEBUG"):
+            print("pass", index, f.status, file=sys.stderr)
+        try:
+            if f.status == "error":  # it failed for good (after its retries)
+                raise LookupError
+            got = f.result()
+        except LookupError:
+            pass
+        except Exception:  # noqa: BLE001 (cancelled: its result was lost with a worker)
+            if resubmitted.get(index, 0) < retries:
+                resubmitted[index] = resubmitted.get(index, 0) + 1
+                again = submit(index, r1, resubmitted[index])
+                index_of[again.key] = index
+                seq.add(again)
+                f.release()
+                continue
+        buffered[index] = got
         f.release()
         while reduce_at in buffered:
             got = buffered.pop(reduce_at)
