@@ -37,9 +37,9 @@ if ((${#missing[@]})); then
     apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 fi
 
-# pyopencl, numpy, pytest for the kernel tests, in a project venv.
+# pyopencl, numpy, pytest for the kernel tests, Dask for apm.distributed, in a project venv.
 if [ ! -x .venv/bin/python ] ||
-    ! .venv/bin/python -c "import pyopencl, numpy, pytest, OpenImageIO, flip_evaluator" 2>/dev/null; then
+    ! .venv/bin/python -c "import pyopencl, numpy, pytest, OpenImageIO, flip_evaluator, distributed" 2>/dev/null; then
     echo "setup: creating .venv" >&2
     python3 -m venv .venv
     .venv/bin/pip install -q --disable-pip-version-check -r python/requirements.txt

@@ -40,6 +40,7 @@ target_sources(render_tests PRIVATE ${PROJECT_SOURCE_DIR}/engine/cli/progress.cp
 # The pyopencl kernel tests, run with the project venv's interpreter.
 add_test(NAME pytest_kernels
          COMMAND ${APM_PYTHON} -m pytest -q ${PROJECT_SOURCE_DIR}/python/tests
+                 --ignore=${PROJECT_SOURCE_DIR}/python/tests/test_distributed.py
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 # The Python API's tests (test_engine_api.py) import this build's apm._engine, from
 # build/python/apm (engine/python), and fail if it is missing.
@@ -49,6 +50,14 @@ if(APM_BUILD_PYTHON)
 endif()
 set_tests_properties(pytest_kernels PROPERTIES TIMEOUT 1200
     ENVIRONMENT "APM_ENGINE_EXE=$<TARGET_FILE:apm-engine>;POCL_CACHE_DIR=${APM_POCL_CACHE};PYOPENCL_NO_CACHE=1;${APM_PYTEST_MODULE}")
+
+# apm.distributed on a LocalCluster (docs/SCALING.md); alone: ctest -R pytest_distributed.
+add_test(NAME pytest_distributed
+         COMMAND ${APM_PYTHON} -m pytest -q -p no:logging
+                 ${PROJECT_SOURCE_DIR}/python/tests/test_distributed.py
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(pytest_distributed PROPERTIES TIMEOUT 600 LABELS "python"
+    ENVIRONMENT "APM_ENGINE_EXE=$<TARGET_FILE:apm-engine>;POCL_CACHE_DIR=${APM_POCL_CACHE};${APM_PYTEST_MODULE}")
 
 # `pip install .` into a fresh venv, then import and render (docs/PYTHON.md); alone:
 # ctest --test-dir build -L pip. Its scikit-build-core build folder persists in

@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "engine/cl/cl_context.h"
-#include "engine/job/pass_render.h"
+#include "engine/render/pass_renderer.h"
 #include "engine/job/render_job.h"
 #include "engine/log/logging.h"
 #include "engine/output/layers.h"

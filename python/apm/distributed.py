@@ -195,7 +195,8 @@ def render(scene: Scene | str | Path | Mapping, client, passes: int | None = Non
            output: str | Path | Sequence[str | Path] | None = None,
            checkpoint_every: int = 0, layers: str = "all", retries: int = 2,
            device: str | None = None, threads: int | None = None,
-           in_flight: int | None = None) -> Render:
+           in_flight: int | None = None,
+           resources: Mapping[str, float] | None = None) -> Render:
     """The progressive render ``apm-engine render SCENE --passes N`` (or ``--time S``),
     its passes run on the workers of ``client`` (docs/SCALING.md).
 
@@ -209,7 +210,10 @@ def render(scene: Scene | str | Path | Mapping, client, passes: int | None = Non
     image and those missing. With ``output``, the output set is written at the end and,
     every ``checkpoint_every`` passes, rewritten atomically with the mean so far.
     ``threads``: each worker's engine threads (default: the worker's own thread count,
-    which also caps PoCL's threads when the worker opens its device).
+    which also caps PoCL's threads when the worker opens its device). ``device``: the
+    OpenCL device each worker opens (``--device``; empty: the worker's ``APM_DEVICE``,
+    else its first CPU device). ``resources``: Dask worker resources each pass needs,
+    e.g. ``{"GPU": 1}`` for workers started with ``--resources GPU=1``.
     """
     from distributed import as_completed
 
@@ -230,7 +234,7 @@ def render(scene: Scene | str | Path | Mapping, client, passes: int | None = Non
     def submit(index: int, r1: tuple[float, float], attempt: int = 0):
         return client.submit(_pass_task, future_b, stops, index, r1, dev, threads,
                              key=f"apm-pass-{run}-{index}-{attempt}", retries=retries,
-                             pure=False)
+                             pure=False, resources=resources)
 
     mean = _engine.PassMean(alpha)
     arrived: list[int] = []
@@ -277,8 +281,6 @@ def render(scene: Scene | str | Path | Mapping, client, passes: int | None = Non
     for f in seq:
         index = index_of.pop(f.key)
         got = None
-        if os.environ.get("APM_DISTRIBUTED_DEBUG"):
-            print("pass", index, f.status, file=sys.stderr)
         try:
             if f.status == "error":  # it failed for good (after its retries)
                 raise LookupError
@@ -348,7 +350,8 @@ def render_frames(scene: Scene | str | Path | Mapping, client,
                   frames: Sequence[Mapping[str, Any]], *, passes: int | None = None,
                   time: float | None = None, overrides: Mapping[str, Any] | None = None,
                   output: str | None = None, layers: str = "all", retries: int = 2,
-                  device: str | None = None, threads: int | None = None) -> list[Render]:
+                  device: str | None = None, threads: int | None = None,
+                  resources: Mapping[str, float] | None = None) -> list[Render]:
     """A sweep or an animation: one task per frame, each the render of the scene with that
     frame's overrides on top (``--set`` by dotted path, ``{"seed": 3}``,
     ``{"camera.position": [0, 1, 3]}``), as ``apm.render`` gives it. ``passes``/``time``
@@ -366,7 +369,8 @@ def render_frames(scene: Scene | str | Path | Mapping, client,
         _engine.load_scene(*_bundle_load_args(scene, b)[:2], list(b.overrides) + list(fs))
     future_b = _scatter(client, b)
     futures = [client.submit(_frame_task, future_b, fs, stops, dev, threads,
-                             retries=retries, pure=False) for fs in frame_sets]
+                             retries=retries, pure=False, resources=resources)
+               for fs in frame_sets]
     results = [Render(n) for n in client.gather(futures)]
     if output:
         for r, name in zip(results, frame_outputs(output, len(results))):

@@ -1,4 +1,4 @@
-#include "engine/job/pass_render.h"
+#include "engine/render/pass_renderer.h"
 
 #include <chrono>
 
