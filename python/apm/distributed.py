@@ -417,8 +417,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         if a.scheduler:
             client, cluster = Client(a.scheduler), None
         else:
+            # Worker processes on 127.0.0.1 only (docs/SCALING.md, "Scheduler security").
             cluster = LocalCluster(n_workers=a.workers, threads_per_worker=1,
-                                   processes=True, dashboard_address=None)
+                                   processes=True, host="127.0.0.1",
+                                   dashboard_address=None)
             client = Client(cluster)
         with client:
             r = render(a.scene, client, passes=a.passes, time=a.time,
