@@ -148,3 +148,16 @@ def test_lost_worker_without_retries_keeps_the_passes_that_arrived(monkeypatch,
                     for i in range(1, PASSES + 1)], axis=0)
     assert not np.allclose(r.image, full, rtol=1e-5, atol=1e-6)  # a pass is missing
 
+
+
+def test_time_budget_stops_after_whole_passes_in_index_order(client):
+    r = ad.render(SCENE, client, time=1.0, overrides=SMALL)
+    d = r.stats["distributed"]
+    n = d["passes"]
+    assert r.stats["progressive"]["stopped_by"] == "time"
+    assert n >= 1 and d["pass_indices"] == list(range(1, n + 1))
+    # The passes of `--time` are those of `--passes n` (a progressive plan from n = 2:
+    # `--passes 1` is the plain render, with k-nearest estimates).
+    if n >= 2:
+        same = apm.render(apm.load(SCENE, SMALL), passes=n)
+        assert np.array_equal(r.image, same.image)
