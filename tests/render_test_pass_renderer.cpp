@@ -1,7 +1,9 @@
 // Passes rendered one at a time in any order (engine/render/pass_renderer.h, what
 // apm.distributed's workers run) and reduced by PassMean in pass-index order are the
 // engine's progressive render bit for bit: a pass depends on its index, seed and radii
-// only, not on the passes its integrator rendered before, nor on the thread count.
+// only, not on the passes its integrator rendered before, nor on the thread count. (The
+// irradiance cache's case failed while its record search kept the largest record radius
+// of the passes before.)
 #include <gtest/gtest.h>
 
 #include "engine/output/layers.h"
@@ -21,10 +23,10 @@ void expect_out_of_order_passes_are_the_render(const char* indirect) {
     SCOPED_TRACE(indirect);
     const int n = 4;
     Scene scene = load_scene(APM_SOURCE_DIR "/scenes/cornell.yaml",
-                             {{"image.width", "24"},
-                              {"image.height", "36"},
-                              {"adaptive.global", "8000"},
-                              {"adaptive.caustic", "1000"},
+                             {{"image.width", "40"},
+                              {"image.height", "60"},
+                              {"adaptive.global", "2000"},
+                              {"adaptive.caustic", "500"},
                               {"indirect", indirect},
                               {"progressive.passes", std::to_string(n)}});
     ClContext cl;

@@ -15,11 +15,11 @@
 #include <vector>
 
 #include "engine/cl/cl_context.h"
-#include "engine/render/pass_renderer.h"
 #include "engine/job/render_job.h"
 #include "engine/log/logging.h"
 #include "engine/output/layers.h"
 #include "engine/render/cancel.h"
+#include "engine/render/pass_renderer.h"
 #include "engine/scene/input_file.h"
 #include "engine/scene/scene.h"
 
