@@ -70,10 +70,20 @@ def assert_bit_equal(a: dict[str, np.ndarray], b: dict[str, np.ndarray]):
         assert np.array_equal(a[name], b[name]), name
 
 
-def test_passes_equal_single_process_bit_for_bit(client, cli_passes, tmp_path):
+def test_passes_equal_single_process_bit_for_bit(client, cli_passes, tmp_path,
+                                                 monkeypatch):
     out = tmp_path / "dist.exr"
+    checkpoints = []  # the passes in each checkpoint the driver wrote
+    write = ad._engine_write
+
+    def recorded(native, images, layers):
+        checkpoints.append(json.loads(native.stats_json())["progressive"]["passes"])
+        write(native, images, layers)
+
+    monkeypatch.setattr(ad, "_engine_write", recorded)
     r = ad.render(SCENE, client, passes=PASSES, overrides=SMALL, output=out,
                   checkpoint_every=2)
+    assert checkpoints == [2, 4]
     assert r.stats["progressive"]["passes"] == PASSES
     assert r.stats["distributed"]["pass_indices"] == list(range(1, PASSES + 1))
     assert r.stats["distributed"]["missing_passes"] == []
