@@ -19,10 +19,15 @@ target_link_libraries(apm_scene PUBLIC nlohmann_json::nlohmann_json PRIVATE yaml
 apm_module(accel)
 target_link_libraries(apm_accel PUBLIC apm_scene embree PRIVATE fmt::fmt)
 
+apm_module(profile)
+target_link_libraries(apm_profile PUBLIC OpenCL::OpenCL nlohmann_json::nlohmann_json
+                      PRIVATE fmt::fmt)
+
 apm_module(cl)
 target_compile_definitions(apm_cl PUBLIC CL_HPP_TARGET_OPENCL_VERSION=120
                            CL_HPP_MINIMUM_OPENCL_VERSION=120 CL_HPP_ENABLE_EXCEPTIONS)
-target_link_libraries(apm_cl PUBLIC OpenCL::OpenCL apm_kernels PRIVATE fmt::fmt)
+target_link_libraries(apm_cl PUBLIC OpenCL::OpenCL apm_kernels apm_profile
+                      PRIVATE fmt::fmt OpenSSL::Crypto)
 
 apm_module(photon)
 target_include_directories(apm_photon PUBLIC ${NANOFLANN_INCLUDE_DIR})

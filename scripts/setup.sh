@@ -64,6 +64,10 @@ if [ ! -f build/CMakeCache.txt ]; then
 fi
 cmake --build build -j "$jobs" 2>&1 | grep -vE '^\[ *[0-9]+%\]|^-- ' || true
 test "${PIPESTATUS[0]}" -eq 0
+# Compile every kernel once now (both kernel caches, docs/PERFORMANCE.md), not in the
+# first render.
+echo "setup: compiling the kernels (a minute the first time)" >&2
+scripts/warm_kernels.sh build/engine/apm-engine
 echo "setup: done. Render: build/engine/apm-engine render scenes/cornell.yaml -o out/cornell.exr;" \
     "view: build/viewer/apm-viewer out/cornell.exr" >&2
 echo "setup: cmake --install build --prefix ~/.local puts both in ~/.local/bin (put that on PATH)" >&2

@@ -4,6 +4,8 @@
 find_package(GTest REQUIRED)
 # The tests' own PoCL kernel cache (docs/PERFORMANCE.md, "PoCL pitfalls", 4).
 set(APM_POCL_CACHE ${CMAKE_BINARY_DIR}/pocl-cache)
+# And their own program cache (engine/cl/program_cache.h), out of the user's.
+set(APM_KERNEL_CACHE ${CMAKE_BINARY_DIR}/kernel-cache)
 include(GoogleTest)
 # The probe and benchmark kernels (apm_test_kernels), linked by tests only.
 add_subdirectory(kernels_cl)
@@ -26,7 +28,8 @@ function(apm_test module)
   target_link_libraries(${module}_tests PRIVATE apm_${module} apm_test_support ${ARGN})
   gtest_discover_tests(${module}_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
                        DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900
-                       ENVIRONMENT "POCL_CACHE_DIR=${APM_POCL_CACHE}")
+                       ENVIRONMENT
+                       "POCL_CACHE_DIR=${APM_POCL_CACHE};APM_KERNEL_CACHE=${APM_KERNEL_CACHE}")
 endfunction()
 
 apm_test(scene)
@@ -48,7 +51,7 @@ if(APM_BUILD_PYTHON)
       "PYTHONPATH=${PROJECT_SOURCE_DIR}/python:${CMAKE_BINARY_DIR}/python;APM_REQUIRE_ENGINE_MODULE=1")
 endif()
 set_tests_properties(pytest_kernels PROPERTIES TIMEOUT 1200
-    ENVIRONMENT "APM_ENGINE_EXE=$<TARGET_FILE:apm-engine>;POCL_CACHE_DIR=${APM_POCL_CACHE};PYOPENCL_NO_CACHE=1;${APM_PYTEST_MODULE}")
+    ENVIRONMENT "APM_ENGINE_EXE=$<TARGET_FILE:apm-engine>;POCL_CACHE_DIR=${APM_POCL_CACHE};APM_KERNEL_CACHE=${APM_KERNEL_CACHE};PYOPENCL_NO_CACHE=1;${APM_PYTEST_MODULE}")
 
 # `pip install .` into a fresh venv, then import and render (docs/PYTHON.md); alone:
 # ctest --test-dir build -L pip. Its scikit-build-core build folder persists in
@@ -58,5 +61,5 @@ if(APM_BUILD_PYTHON)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pip_install_test.sh ${PROJECT_SOURCE_DIR}
                    ${CMAKE_BINARY_DIR}/pip-test ${APM_PYTHON})
   set_tests_properties(pip_install PROPERTIES TIMEOUT 1200 LABELS "pip;python"
-      ENVIRONMENT "POCL_CACHE_DIR=${APM_POCL_CACHE}")
+      ENVIRONMENT "POCL_CACHE_DIR=${APM_POCL_CACHE};APM_KERNEL_CACHE=${APM_KERNEL_CACHE}")
 endif()

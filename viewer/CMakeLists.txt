@@ -46,5 +46,5 @@ if(APM_BUILD_TESTS)
   # xvfb-run -a can pick the same display twice when started at once: one at a time.
   gtest_discover_tests(viewer_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
                        DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 RESOURCE_LOCK apm_xvfb
-                       ENVIRONMENT "POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache")
+                       ENVIRONMENT "POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache;APM_KERNEL_CACHE=${CMAKE_BINARY_DIR}/kernel-cache")
 endif()

@@ -21,6 +21,7 @@ const char* find_source(std::span<const kernels::KernelSource> library,
 struct Found {
     cl::Device device;
     DeviceInfo info;
+    std::string platform_version;  // for the program cache's key
 };
 
 const char* type_name(cl_device_type t) {
@@ -52,7 +53,7 @@ std::vector<Found> enumerate() {
             i.max_allocation = d.getInfo<CL_DEVICE_MAX_MEM_ALLOC_SIZE>();
             i.max_work_group = d.getInfo<CL_DEVICE_MAX_WORK_GROUP_SIZE>();
             i.version = d.getInfo<CL_DEVICE_VERSION>();
-            out.push_back({d, i});
+            out.push_back({d, i, p.getInfo<CL_PLATFORM_VERSION>()});
         }
     }
     return out;
@@ -93,7 +94,7 @@ void check_device_spec(std::string_view spec) {
         spec.substr(0, 40)));
 }
 
-ClContext::ClContext(std::string_view spec) {
+ClContext::ClContext(std::string_view spec, Profile* profile) : profile_(profile) {
     std::string from = "--device";
     if (spec.empty()) {
         const char* env = std::getenv(kDeviceEnv);
@@ -138,7 +139,27 @@ ClContext::ClContext(std::string_view spec) {
                         "kernels use {}",
                         info_.index, info_.name, info_.max_work_group, kLocalSize));
     context_ = cl::Context(device_);
-    queue_ = cl::CommandQueue(context_, device_);
+    cache_ = std::make_unique<ProgramCache>(
+        kernel_cache_folder(),
+        DeviceIdentity{info_.name, info_.version, device_.getInfo<CL_DRIVER_VERSION>(),
+                       chosen->platform_version});
+    if (profile_) {
+        queue_ = cl::CommandQueue(context_, device_, CL_QUEUE_PROFILING_ENABLE);
+    } else {
+        queue_ = cl::CommandQueue(context_, device_);
+    }
+}
+
+void ClContext::launch(cl::Kernel& kernel, const cl::NDRange& global,
+                       const cl::NDRange& local) {
+    if (!profile_) {
+        queue_.enqueueNDRangeKernel(kernel, cl::NullRange, global, local);
+        return;
+    }
+    const Profile::Clock::time_point enqueued = Profile::Clock::now();
+    cl::Event event;
+    queue_.enqueueNDRangeKernel(kernel, cl::NullRange, global, local, nullptr, &event);
+    profile_->add_launch(kernel.getInfo<CL_KERNEL_FUNCTION_NAME>(), event(), enqueued);
 }
 
 cl::Program ClContext::build(const std::string& file, const std::string& extra) const {
@@ -147,8 +168,14 @@ cl::Program ClContext::build(const std::string& file, const std::string& extra) 
 
 cl::Program ClContext::build(std::span<const kernels::KernelSource> library,
                              const std::string& file, const std::string& extra) const {
-    cl::Program program(context_, std::string(find_source(library, file)));
-    std::string options = std::string(kernels::base_options()) + " " + extra;
+    const std::string_view source = find_source(library, file);
+    const std::string options = std::string(kernels::base_options()) + " " + extra;
+    if (std::optional<cl::Program> cached =
+            cache_->load(context_, device_, file, source, options)) {
+        ++counts_.from_cache;
+        return *cached;
+    }
+    cl::Program program(context_, std::string(source));
     try {
         program.build(std::vector<cl::Device>{device_}, options.c_str());
     } catch (const cl::Error&) {
@@ -156,6 +183,8 @@ cl::Program ClContext::build(std::span<const kernels::KernelSource> library,
         throw ClError(fmt::format("building kernel {} failed (options: {}):\n{}", file,
                                   options, log));
     }
+    ++counts_.from_source;
+    cache_->store(program, file, source, options);
     return program;
 }
 

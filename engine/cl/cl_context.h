@@ -5,12 +5,15 @@
 
 #include <CL/opencl.hpp>
 #include <cstdint>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "engine/cl/kernel_sources.h"
+#include "engine/cl/program_cache.h"
+#include "engine/profile/profile.h"
 
 namespace apm {
 
@@ -52,11 +55,14 @@ class ClContext {
     // Opens the device `spec` names (check_device_spec); an empty spec reads APM_DEVICE,
     // and when that is unset too picks the first CPU device (PoCL), else the first device
     // of any kind. Throws ClError when the choice matches no device, naming those there
-    // are (or the package that provides one).
-    explicit ClContext(std::string_view spec = "");
+    // are (or the package that provides one). With a `profile` (render --profile), which
+    // must outlive the context, the queue is made with CL_QUEUE_PROFILING_ENABLE and
+    // every launch() goes into it; without one the queue is as it always was.
+    explicit ClContext(std::string_view spec = "", Profile* profile = nullptr);
 
     // Builds kernels_cl/FILE from the embedded sources with the base options of
-    // kernels_cl/kernels.json plus `extra_options` (-D knobs). A failed build throws
+    // kernels_cl/kernels.json plus `extra_options` (-D knobs), or loads it from the
+    // program cache (program_cache.h) when it was built before. A failed build throws
     // ClError carrying the full build log.
     cl::Program build(const std::string& file,
                       const std::string& extra_options = "") const;
@@ -69,15 +75,30 @@ class ClContext {
     const cl::Context& context() const { return context_; }
     const cl::Device& device() const { return device_; }
     cl::CommandQueue& queue() { return queue_; }
+    // Enqueues `kernel` over `global` in work-groups of kLocalSize (or `local`); when
+    // profiling, its event goes into the profile.
+    void launch(cl::Kernel& kernel, const cl::NDRange& global,
+                const cl::NDRange& local = cl::NDRange(kLocalSize));
+    // The profile being recorded, or null when not profiling (the stages' StageTimer).
+    Profile* profile() const { return profile_; }
     // "Platform / device", for the stats and `apm-engine info`.
     std::string description() const { return info_.description(); }
     const DeviceInfo& info() const { return info_; }
+    const ProgramCache& program_cache() const { return *cache_; }
+    // How the programs of this context were built: compiled, or loaded from the cache.
+    struct BuildCounts {
+        int from_source = 0, from_cache = 0;
+    };
+    BuildCounts build_counts() const { return counts_; }
 
   private:
     cl::Context context_;
     cl::Device device_;
     cl::CommandQueue queue_;
     DeviceInfo info_;
+    Profile* profile_ = nullptr;
+    std::unique_ptr<ProgramCache> cache_;  // its folder read when the context opens
+    mutable BuildCounts counts_;
 };
 
 // Buffer helpers: upload a vector (read-only), allocate, read back.

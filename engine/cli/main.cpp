@@ -60,10 +60,15 @@ struct ProgressiveArgs {
 
 int cmd_render(const CommonArgs& a, const OutputArgs& o, const ProgressiveArgs& p,
                bool quiet, int threads) {
+    // Made first, so that its spans include the scene's loading (docs/OUTPUTS.md).
+    std::unique_ptr<apm::Profile> profile;
+    if (o.profile) profile = std::make_unique<apm::Profile>();
     // Every output name is checked before the scene is even read.
     const apm::OutputWriter writer(o);
+    const apm::StageTimer scene_load(profile.get(), "scene_load");
     apm::Scene scene =
         load(a, apm::progressive_overrides(p.passes, p.time, p.target_relmse));
+    scene_load.stop();
     apm::cli::ProgressLine bar(!quiet && isatty(STDERR_FILENO));
     apm::JobHooks hooks;
     hooks.progress = [&](double f, const char* stage) {
@@ -79,7 +84,8 @@ int cmd_render(const CommonArgs& a, const OutputArgs& o, const ProgressiveArgs& 
     const apm::JobSettings settings{threads,
                                     a.max_memory,
                                     a.device,
-                                    {p.checkpoint_every, p.target_relmse, p.reference}};
+                                    {p.checkpoint_every, p.target_relmse, p.reference},
+                                    profile.get()};
     apm::RenderResult r = apm::run_render_job(scene, settings, &writer, hooks);
     bar.clear();
     const auto& s = r.stats;
@@ -187,7 +193,7 @@ constexpr int kMaxThreads = 1024;
 
 constexpr const char* kUsage =
     "usage: apm-engine render SCENE.yaml [-o OUT.exr|OUT.png|OUT.jpg] [--layers LIST]\n"
-    "                         [--no-stats] [--dump-photons] [--mode "
+    "                         [--no-stats] [--dump-photons] [--profile[=FILE]] [--mode "
     "adaptive|conventional|reference]\n"
     "                         [--device cpu|gpu|accelerator|INDEX]\n"
     "       apm-engine info SCENE.yaml [--devices] | info --devices\n"
@@ -303,6 +309,13 @@ int main(int argc, char** argv) {
     render->add_flag("--dump-photons", outputs.dump_photons,
                      "Also write the stored photons to OUT.photons.ply (for the viewer's "
                      "edge-photon overlay)");
+    // A flag that takes a value only as --profile=FILE, so that a scene after it stays
+    // the scene.
+    CLI::Option* profile = render->add_flag(
+        "--profile{}", outputs.profile_file,
+        "Also write a Chrome trace of the stages and kernel launches to FILE "
+        "(default OUT.profile.json) and the stats' \"profile\" "
+        "(docs/OUTPUTS.md)");
     render
         ->add_option("--threads", threads,
                      fmt::format("Host and OpenCL threads, 0 = all cores (at most {})",
@@ -367,6 +380,7 @@ int main(int argc, char** argv) {
         spdlog::error("scene is required\n{}", kUsage);
         return 2;
     }
+    outputs.profile = profile->count() > 0;
     if (threads > 0)  // PoCL reads this when the platform is first opened
         setenv("POCL_MAX_PTHREAD_COUNT", std::to_string(threads).c_str(), 1);
     try {

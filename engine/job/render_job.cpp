@@ -4,7 +4,9 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <exception>
 #include <filesystem>
+#include <future>
 #include <memory>
 #include <optional>
 
@@ -33,17 +35,42 @@ struct Set {
     OutputSet files;
     std::vector<const AtomicFile*> images;
     const AtomicFile* photons = nullptr;
+    const AtomicFile* profile = nullptr;
     const AtomicFile* stats = nullptr;
 };
 
 // Throws OutputError when a name is given twice.
-std::unique_ptr<Set> make_set(const OutputSpec& o, const OutputPaths& side) {
+std::unique_ptr<Set> make_set(const OutputSpec& o, const OutputPaths& side,
+                              const std::string& profile) {
     auto set = std::make_unique<Set>();
     for (const std::string& image : o.images)
         set->images.push_back(&set->files.add(image));
     if (o.dump_photons) set->photons = &set->files.add(side.photons);
+    if (!profile.empty()) set->profile = &set->files.add(profile);
     if (o.stats) set->stats = &set->files.add(side.stats);
     return set;
+}
+
+// Runs every task, each but the first on a thread of its own, and waits for all of
+// them; then rethrows the first exception, if any task threw.
+void run_concurrently(const std::vector<std::function<void()>>& tasks) {
+    std::vector<std::future<void>> others;
+    for (size_t i = 1; i < tasks.size(); ++i)
+        others.push_back(std::async(std::launch::async, tasks[i]));
+    std::exception_ptr failed;
+    try {
+        if (!tasks.empty()) tasks.front()();
+    } catch (...) {
+        failed = std::current_exception();
+    }
+    for (auto& f : others) {
+        try {
+            f.get();
+        } catch (...) {
+            if (!failed) failed = std::current_exception();
+        }
+    }
+    if (failed) std::rethrow_exception(failed);
 }
 
 }  // namespace
@@ -69,6 +96,10 @@ OutputWriter::OutputWriter(OutputSpec spec) : spec_(std::move(spec)) {
     files_ = spec_.images;
     if (spec_.stats) files_.push_back(side_.stats);
     if (spec_.dump_photons) files_.push_back(side_.photons);
+    if (spec_.profile) {
+        profile_ = spec_.profile_file.empty() ? side_.profile : spec_.profile_file;
+        files_.push_back(profile_);
+    }
     for (const std::string& f : files_) check_destination(f);
     layers_ = select_layers(spec_.layers);
 }
@@ -79,35 +110,50 @@ int OutputWriter::prepare() const {
         prepare_folder(f);
         stale += remove_stale_temporaries(f);
     }
-    make_set(spec_, side_);  // a name given twice fails here, before the render
+    make_set(spec_, side_, profile_);  // a name given twice fails here, before the render
     return stale;
 }
 
 void OutputWriter::write(const RenderResult& r, float exposure,
-                         const std::function<void()>& check) const {
+                         const std::function<void()>& check, Profile* profile) const {
     auto checkpoint = [&] {
         if (check) check();
     };
     auto t = std::chrono::steady_clock::now();
-    std::unique_ptr<Set> set = make_set(spec_, side_);
+    std::unique_ptr<Set> set = make_set(spec_, side_, profile ? profile_ : std::string());
     ExrContents exr;
     exr.layers = layers_;
     exr.strings = {{"apm:version", engine_version()},
                    {"apm:settings", r.stats["settings"].dump()},
                    {"apm:plan", r.stats["plan"].dump()}};
     exr.camera = r.camera;
-    for (size_t i = 0; i < set->images.size(); ++i) {
-        checkpoint();
-        if (formats_[i] == ImageFormat::exr)
-            write_exr(*set->images[i], r.frame, exr);
-        else
-            write_preview(*set->images[i], formats_[i], r.frame, exposure);
-    }
     checkpoint();
+    // The images and the photon dump are independent files: written at once, the set
+    // takes as long as its slowest file, not their sum.
+    std::vector<std::function<void()>> writes;
+    for (size_t i = 0; i < set->images.size(); ++i)
+        writes.push_back([&, i] {
+            if (formats_[i] == ImageFormat::exr)
+                write_exr(*set->images[i], r.frame, exr);
+            else
+                write_preview(*set->images[i], formats_[i], r.frame, exposure);
+        });
     if (set->photons)
-        write_photon_dump(*set->photons, r.caustic_photons, r.global_photons);
+        writes.push_back([&] {
+            write_photon_dump(*set->photons, r.caustic_photons, r.global_photons);
+        });
+    run_concurrently(writes);
+    checkpoint();
+    nlohmann::json summary;
+    if (profile) {
+        // The output span ends here: the profile cannot time its own writing.
+        profile->add_span("output", t, std::chrono::steady_clock::now());
+        if (set->profile) write_json(*set->profile, profile->trace());
+        summary = profile->summary();
+    }
     if (set->stats) {
         nlohmann::json stats = r.stats;
+        if (profile) stats["profile"] = summary;
         stats["outputs"] = set->files.manifest(
             std::filesystem::path(side_.stats).parent_path().string());
         double output_s =
@@ -158,14 +204,19 @@ RenderResult run_render_job(const Scene& scene, const JobSettings& settings,
     if (hooks.planned) hooks.planned(need);
     stage("device");
     std::unique_ptr<ClContext> own;
-    if (!cl) cl = (own = std::make_unique<ClContext>(settings.device)).get();
+    if (!cl) {
+        const StageTimer device(settings.profile, "device");
+        cl = (own = std::make_unique<ClContext>(settings.device, settings.profile)).get();
+        device.stop();
+    }
+    Profile* profile = cl->profile();
     if (hooks.check) hooks.check();
     PassCallback on_pass = [&](const RenderResult& mean, int passes) {
         if (writer && p.checkpoint_every > 0 && passes % p.checkpoint_every == 0) {
             stage("checkpoint");
             // Not interruptible: a signal now stops the next pass, and the mean of the
             // passes so far is written after it (the checkpoint is short).
-            writer->write(mean, scene.output.exposure);
+            writer->write(mean, scene.output.exposure, {}, profile);
         }
         return target && relative_mse(mean.frame.beauty, target->rgb) < p.target_relmse;
     };
@@ -175,7 +226,7 @@ RenderResult run_render_job(const Scene& scene, const JobSettings& settings,
     // An interrupted progressive render still writes the mean of its complete passes.
     if (writer)
         writer->write(r, scene.output.exposure,
-                      r.interrupted ? std::function<void()>() : hooks.check);
+                      r.interrupted ? std::function<void()>() : hooks.check, profile);
     return r;
 }
 

@@ -27,12 +27,14 @@ std::vector<Override> progressive_overrides(int passes, double time,
                                             double target_relmse = 0);
 
 // What a render writes: the images (the format by extension) and, beside the first of
-// them, its stats and, on request, its photons.
+// them, its stats and, on request, its photons and its profile.
 struct OutputSpec {
     std::vector<std::string> images{"out/render.exr"};
     std::string layers = "all";  // select_layers
     bool stats = true;
     bool dump_photons = false;
+    bool profile = false;      // the Chrome trace of JobSettings::profile
+    std::string profile_file;  // its name; empty: OUT.profile.json
 };
 
 // Writes whole output sets of a render: every file to its temporary, the stats naming
@@ -49,14 +51,16 @@ class OutputWriter {
     // earlier, killed render it removed.
     int prepare() const;
     // `check` runs between the files (none: not interruptible); when it throws, the
-    // set is abandoned and the previous one stays.
+    // set is abandoned and the previous one stays. `profile`: the render's, whose
+    // trace and summary the set then holds (null: none).
     void write(const RenderResult& r, float exposure,
-               const std::function<void()>& check = {}) const;
+               const std::function<void()>& check = {}, Profile* profile = nullptr) const;
 
   private:
     OutputSpec spec_;
     std::vector<ImageFormat> formats_;
     OutputPaths side_;
+    std::string profile_;  // the trace's name, empty without one
     std::vector<std::string> files_;
     std::vector<const FrameLayer*> layers_;
 };
@@ -74,6 +78,10 @@ struct JobSettings {
     uint64_t max_memory = 0;  // bytes; 0: the memory available
     std::string device;       // ClContext's spec (when no context is given)
     ProgressiveStops stops;
+    // Records the job's stages and kernel launches (render --profile); the context the
+    // job opens then profiles its queue. A context given to the job keeps its own
+    // (ClContext::profile). Must outlive the job.
+    Profile* profile = nullptr;
 };
 
 // The callers' view of a job; every hook may be empty.

@@ -184,7 +184,8 @@ const Extension* extension_of(const std::string& path) {
 }
 
 OutputPaths paths_of_stem(const std::string& stem) {
-    return {stem + ".exr", stem + ".png", stem + ".stats.json", stem + ".photons.ply"};
+    return {stem + ".exr", stem + ".png", stem + ".stats.json", stem + ".photons.ply",
+            stem + ".profile.json"};
 }
 
 }  // namespace
@@ -271,7 +272,9 @@ void write_exr(const AtomicFile& to, const Frame& frame, const ExrContents& cont
     OIIO::ImageSpec spec(frame.width, frame.height, nch, OIIO::TypeDesc::FLOAT);
     spec.channelnames = names;
     spec.alpha_channel = -1;
-    spec.attribute("compression", "zip");  // lossless
+    // Lossless and chosen for speed: RLE writes a Cornell EXR in 0.06 s against ZIP's
+    // 0.10 s, at 1.5x its size (docs/PERFORMANCE.md, "Where the time goes").
+    spec.attribute("compression", "rle");
     for (const auto& [name, value] : contents.strings) spec.attribute(name, value);
     if (contents.camera) {
         const Matrix44 w2c = world_to_camera(*contents.camera);

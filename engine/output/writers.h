@@ -28,10 +28,10 @@ enum class ImageFormat { exr, png, jpeg };
 ImageFormat image_format(const std::string& path);
 
 // The files of one render named from its image: OUT.exr (or .png, .jpg) ->
-// OUT.stats.json, OUT.photons.ply; `exr` and `png` are OUT.exr and OUT.png (the viewer's
-// names).
+// OUT.stats.json, OUT.photons.ply, OUT.profile.json; `exr` and `png` are OUT.exr and
+// OUT.png (the viewer's names).
 struct OutputPaths {
-    std::string exr, png, stats, photons;
+    std::string exr, png, stats, photons, profile;
     // Any accepted image name; throws OutputError as image_format does.
     static OutputPaths from_image(const std::string& image_path);
     // The viewer's: a name without .exr gets it appended (run.v2 -> run.v2.exr).

@@ -1,7 +1,6 @@
 #include "engine/photon/photon_tracer.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <numeric>
 
@@ -70,8 +69,7 @@ std::vector<abi::PhotonCell> PhotonTracer::launch(
         b.queue_capacity = static_cast<int>(queue_capacity);
         set_args(kernel_, scene_.nodes, scene_.prims, scene_.materials, scene_.lights,
                  targets, b, cell_buf, photons, keys, queue, counter);
-        cl_.queue().enqueueNDRangeKernel(kernel_, cl::NullRange, global_range(n),
-                                         cl::NDRange(kLocalSize));
+        cl_.launch(kernel_, global_range(n));
         int counts[3] = {0, 0, 0};
         cl_.queue().enqueueReadBuffer(counter, CL_TRUE, 0, sizeof(counts), counts);
         if (static_cast<size_t>(counts[0]) > capacity ||
@@ -178,7 +176,7 @@ void PhotonTracer::run_batch(abi::EmitBatch b, int grid_x, int grid_y,
 PhotonTraceResult PhotonTracer::trace(const EmissionSettings& settings, uint32_t seed,
                                       const std::function<void(double, int)>& progress,
                                       EmissionLayout* layout) {
-    auto t0 = std::chrono::steady_clock::now();
+    const StageTimer timer(cl_.profile(), "photon_trace");
     PhotonTraceResult result;
     next_path_ = 0;
     progress_ = progress;
@@ -256,14 +254,13 @@ PhotonTraceResult PhotonTracer::trace(const EmissionSettings& settings, uint32_t
         layout->global_stats = result.global_stats;
         layout->refined = result.refined;
     }
-    result.seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    result.seconds = timer.stop();
     return result;
 }
 
 PhotonTraceResult PhotonTracer::trace(const EmissionLayout& layout, uint32_t seed,
                                       const std::function<void(double, int)>& progress) {
-    auto t0 = std::chrono::steady_clock::now();
+    const StageTimer timer(cl_.profile(), "photon_trace");
     PhotonTraceResult result;
     // The decisions are the layout's; emitted, stored and rays are this trace's own.
     for (auto [in, out] : {std::pair{&layout.caustic_stats, &result.caustic_stats},
@@ -289,8 +286,7 @@ PhotonTraceResult PhotonTracer::trace(const EmissionLayout& layout, uint32_t see
                caustic ? result.caustic : result.global,
                caustic ? result.caustic_stats : result.global_stats);
     }
-    result.seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    result.seconds = timer.stop();
     return result;
 }
 

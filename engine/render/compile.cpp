@@ -1,6 +1,5 @@
 #include "engine/render/compile.h"
 
-#include <chrono>
 #include <cmath>
 
 #include "engine/render/camera.h"
@@ -56,7 +55,7 @@ Vec3 light_power(const abi::Light& l) {
     return to_vec3(l.radiance) * abi::Light_PowerScale(l.type, l.area);
 }
 
-CompiledScene compile_scene(const Scene& scene) {
+CompiledScene compile_scene(const Scene& scene, Profile* profile) {
     CompiledScene out;
     for (const auto& m : scene.materials) out.materials.push_back(to_abi(m));
 
@@ -140,11 +139,10 @@ CompiledScene compile_scene(const Scene& scene) {
 
     out.camera = make_camera(scene.camera, scene.width, scene.height);
 
-    auto t0 = std::chrono::steady_clock::now();
+    const StageTimer bvh(profile, "bvh");
     out.bvh = build_bvh(prims);
     out.prims = reorder(prims, out.bvh);
-    out.bvh_seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    out.bvh_seconds = bvh.stop();
     // The lights' primitive indices in leaf order.
     std::vector<int> where(prims.size());
     for (size_t i = 0; i < out.bvh.order.size(); ++i) where[out.bvh.order[i]] = int(i);

@@ -6,6 +6,7 @@
 
 #include "apm/abi.h"
 #include "engine/accel/bvh_builder.h"
+#include "engine/profile/profile.h"
 #include "engine/scene/scene.h"
 
 namespace apm {
@@ -22,7 +23,8 @@ struct CompiledScene {
     double bvh_seconds = 0;
 };
 
-CompiledScene compile_scene(const Scene& scene);
+// `profile`: where the bvh stage's span goes when profiling (ClContext::profile).
+CompiledScene compile_scene(const Scene& scene, Profile* profile = nullptr);
 
 // Total emitted power of a light (W, RGB): pi * A * L for area lights, 4 pi * I for
 // points.

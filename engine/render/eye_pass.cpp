@@ -1,7 +1,5 @@
 #include "engine/render/eye_pass.h"
 
-#include <chrono>
-
 #include "apm/shared_math.h"
 #include "engine/render/decisions.h"
 #include "engine/render/indirect.h"
@@ -37,8 +35,7 @@ std::vector<int> EyePass::classify(int first_pixel, int num_pixels) {
     cl::Buffer side(cl_.context(), CL_MEM_WRITE_ONLY, num_pixels * sizeof(int));
     set_args(classify_, scene_.nodes, scene_.prims, scene_.materials, scene_.camera, p,
              side);
-    cl_.queue().enqueueNDRangeKernel(classify_, cl::NullRange, global_range(num_pixels),
-                                     cl::NDRange(kLocalSize));
+    cl_.launch(classify_, global_range(num_pixels));
     std::vector<int> out;
     read_back(cl_, side, out, num_pixels);
     return out;
@@ -75,15 +72,13 @@ void EyePass::run(int first_pixel, const std::vector<int>& side, TileResult& out
     set_args(eye_, scene_.nodes, scene_.prims, scene_.materials, scene_.camera, p,
              pixel_buf, sub_buf, hits, counts, emission, rays);
     auto& q = cl_.queue();
-    q.enqueueNDRangeKernel(eye_, cl::NullRange, global_range(samples),
-                           cl::NDRange(kLocalSize));
+    cl_.launch(eye_, global_range(samples));
 
     cl::Buffer shadow_rays(ctx, CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sizeof(int),
                            zero);
     set_args(shade_, scene_.nodes, scene_.prims, scene_.materials, scene_.lights, p, hits,
              counts, direct, decisions, shadow_rays);
-    q.enqueueNDRangeKernel(shade_, cl::NullRange, global_range(slots),
-                           cl::NDRange(kLocalSize));
+    cl_.launch(shade_, global_range(slots));
 
     out.first_pixel = first_pixel;
     out.num_pixels = num_pixels;
@@ -101,11 +96,6 @@ void EyePass::run(int first_pixel, const std::vector<int>& side, TileResult& out
 }
 
 namespace {
-using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t) {
-    return std::chrono::duration<double>(Clock::now() - t).count();
-}
-
 // The tile's AA sub-sample sides: n without adaptive AA; else replayed from `reused`,
 // else predicted (`eye_rays` counts the centre rays with duals; recorded into `reused`).
 std::vector<int> aa_sides(EyePass& eye, const RenderPlan& plan, int first, int count,
@@ -130,7 +120,8 @@ EyePassResult run_eye_pass(EyePass& eye, const RenderPlan& plan,
                            const IndirectEstimate& indirect, HostPool& pool, Frame& fr,
                            const std::function<void(double, const char*)>& progress,
                            ReusedDecisions* reused) {
-    auto t = Clock::now();
+    Profile* profile = eye.profile();
+    const StageTimer pass(profile, "eye_pass");
     const int total = plan.width * plan.height;
     const int aa = plan.eye.aa_n;
     const int tile = std::max(256, 65536 / (aa * aa));
@@ -144,7 +135,7 @@ EyePassResult run_eye_pass(EyePass& eye, const RenderPlan& plan,
     std::vector<Vec3> ind_irradiance;
     for (int first = 0; first < total; first += tile) {
         int count = std::min(tile, total - first);
-        auto tk = Clock::now();
+        const StageTimer kernels(profile, "eye_kernels");
         std::vector<int> side = aa_sides(eye, plan, first, count, reused, res.eye_rays);
         for (int i = 0; i < count; ++i) {
             const bool split = side[i] > 1;
@@ -152,7 +143,8 @@ EyePassResult run_eye_pass(EyePass& eye, const RenderPlan& plan,
             res.aa_supersampled += split;
         }
         eye.run(first, side, tr);
-        res.kernel_seconds += since(tk);
+        res.kernel_seconds += kernels.stop();
+        const StageTimer gathers(profile, "gathers");
         res.eye_rays += tr.eye_rays;
         res.shadow_rays += tr.shadow_rays;
         const int mh = tr.max_hits;
@@ -197,9 +189,10 @@ EyePassResult run_eye_pass(EyePass& eye, const RenderPlan& plan,
                 }
             }
         });
+        gathers.stop();
         if (progress) progress(static_cast<double>(first + count) / total, "eye pass");
     }
-    res.seconds = since(t);
+    res.seconds = pass.stop();
     return res;
 }
 

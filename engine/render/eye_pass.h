@@ -42,6 +42,8 @@ class EyePass {
     void run(int first_pixel, const std::vector<int>& side, TileResult& out);
     // The pass's seed for the sub-sample jitter and the light samples.
     void set_seed(uint32_t seed) { params_.seed = seed; }
+    // Where the eye pass's stage spans go (null when not profiling).
+    Profile* profile() const { return cl_.profile(); }
 
   private:
     ClContext& cl_;

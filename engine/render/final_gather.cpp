@@ -64,8 +64,7 @@ std::vector<Hit> FinalGather::launch(Kernel& kernel, size_t points, const cl::Bu
     else
         set_args(kernel, device_.nodes, device_.prims, device_.materials, p, in, out,
                  rays);
-    cl_.queue().enqueueNDRangeKernel(kernel, cl::NullRange, global_range(n),
-                                     cl::NDRange(kLocalSize));
+    cl_.launch(kernel, global_range(n));
     std::vector<Hit> hits;
     read_back(cl_, out, hits, n);
     int traced = 0;

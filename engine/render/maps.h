@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "engine/photon/photon_map.h"
+#include "engine/profile/profile.h"
 #include "engine/render/indirect.h"
 
 namespace apm {
@@ -12,12 +13,13 @@ namespace apm {
 struct PhotonMaps {
     PhotonMap caustic;
     EstimateSettings caustic_estimate;  // resolved (PhotonMap::resolve)
-    double seconds = 0;
+    double seconds = 0;  // the kdtree stage
 };
 
-// `caustic` and `global`: each map's density-estimate settings for this pass.
+// `caustic` and `global`: each map's density-estimate settings for this pass;
+// `profile`: where the stage's span goes when profiling.
 PhotonMaps build_maps(const PhotonTraceResult& photons, const EstimateSettings& caustic,
                       const EstimateSettings& global, uint32_t seed,
-                      IndirectEstimate& indirect, HostPool& pool);
+                      IndirectEstimate& indirect, HostPool& pool, Profile* profile);
 
 }  // namespace apm

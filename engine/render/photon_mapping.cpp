@@ -42,7 +42,8 @@ RenderResult PhotonMappingIntegrator::render_pass(const PassSpec& pass,
     EstimateSettings caustic = plan.estimate, global = plan.estimate;
     caustic.fixed_radius = pass.caustic_radius;
     global.fixed_radius = pass.global_radius;
-    PhotonMaps maps = build_maps(photons, caustic, global, pass.seed, *indirect_, pool_);
+    PhotonMaps maps = build_maps(photons, caustic, global, pass.seed, *indirect_, pool_,
+                                 ctx_.cl.profile());
 
     RenderResult result;
     Frame& fr = result.frame;

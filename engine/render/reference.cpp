@@ -1,7 +1,6 @@
 #include "engine/render/reference.h"
 
 #include <algorithm>
-#include <chrono>
 
 namespace apm {
 
@@ -10,7 +9,7 @@ ReferenceIntegrator::ReferenceIntegrator(const RenderContext& c)
 
 RenderResult ReferenceIntegrator::render_pass(const PassSpec& pass,
                                               const Progress& progress) {
-    const auto t0 = std::chrono::steady_clock::now();
+    const StageTimer timer(ctx_.cl.profile(), "path_trace");
     const RenderPlan& plan = ctx_.plan;
     const PathSettings& ps = plan.path;
     const DeviceScene& dev = ctx_.device;
@@ -34,8 +33,7 @@ RenderResult ReferenceIntegrator::render_pass(const PassSpec& pass,
                  dev.num_lights, first, count, ps.spp, ps.max_depth, ps.rr_depth,
                  pass.seed, mean, variance, counters);
         auto& q = cl.queue();
-        q.enqueueNDRangeKernel(trace_, cl::NullRange, global_range(count),
-                               cl::NDRange(kLocalSize));
+        cl.launch(trace_, global_range(count));
         const size_t at = 3 * static_cast<size_t>(first),
                      n = 3 * static_cast<size_t>(count);
         q.enqueueReadBuffer(mean, CL_FALSE, 0, n * sizeof(float), fr.beauty.data() + at);
@@ -46,8 +44,7 @@ RenderResult ReferenceIntegrator::render_pass(const PassSpec& pass,
         for (int k = 0; k < 3; ++k) rays[k] += traced[k];
         if (progress) progress(static_cast<double>(first + count) / total, "paths");
     }
-    const double seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double seconds = timer.stop();
 
     nlohmann::json& st = result.stats;
     // No photons in this mode; the counts are there for readers of every mode's stats.

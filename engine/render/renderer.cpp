@@ -1,7 +1,5 @@
 #include "engine/render/renderer.h"
 
-#include <chrono>
-
 #include "engine/cl/device_scene.h"
 #include "engine/render/compile.h"
 #include "engine/render/progressive.h"
@@ -9,25 +7,18 @@
 
 namespace apm {
 
-namespace {
-using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t) {
-    return std::chrono::duration<double>(Clock::now() - t).count();
-}
-}  // namespace
-
 RenderResult render(const Scene& scene, const RenderPlan& plan, ClContext& cl,
                     const Progress& progress, const PassCallback& on_pass,
                     const PassStatusCallback& on_status) {
-    auto t_total = Clock::now();
-    CompiledScene cs = compile_scene(scene);
+    const StageTimer total(cl.profile(), "total");
+    CompiledScene cs = compile_scene(scene, cl.profile());
     DeviceScene dev(cl, cs.bvh.nodes, cs.prims, cs.materials, cs.lights, cs.camera);
 
     // PoCL compiles to bitcode here, to machine code at each kernel's first launch.
-    auto t = Clock::now();
+    const StageTimer kernels(cl.profile(), "kernel_build");
     if (progress) progress(-1, "kernels");
     std::unique_ptr<Integrator> integrator = make_integrator({cl, cs, dev, plan});
-    const double kernel_build = since(t);
+    const double kernel_build = kernels.stop();
 
     nlohmann::json render_stats;
     add_render_stats(render_stats, scene, cs, plan, cl.info());
@@ -38,7 +29,7 @@ RenderResult render(const Scene& scene, const RenderPlan& plan, ClContext& cl,
 
     result.camera = cs.camera;
     result.stats.merge_patch(render_stats);
-    result.stats["time_s"]["total"] = since(t_total);
+    result.stats["time_s"]["total"] = total.stop();
     return result;
 }
 
