@@ -68,8 +68,8 @@ const std::map<std::string, std::set<std::string>> kKernelStages = {
     {"Shade_Direct", {"eye_kernels"}},
     {"Path_Trace", {"path_trace"}},
     // The irradiance cache is built in the maps stage, the other gathers per tile.
-    {"Gather_Trace", {"kdtree", "gathers"}},
-    {"Gather_Records", {"kdtree", "gathers"}},
+    {"Gather_Trace", {"irradiance_cache", "indirect"}},
+    {"Gather_Records", {"irradiance_cache", "indirect"}},
 };
 
 // One profiled render in `mode` (extra arguments after), checked whole.
@@ -149,12 +149,18 @@ void check_profiled_render(const std::string& mode, const std::string& extra) {
     // The stages the render plan names (kernel_build, the passes' stages) have spans.
     for (const char* name : {"scene_load", "device", "bvh", "kernel_build", "output"})
         EXPECT_TRUE(stage_sum.count(name)) << name;
-    // The sub-stages of the eye pass lie inside one of its spans.
+    // Each sub-stage lies inside one span of the stage that holds it.
+    const std::map<std::string, std::string> kParent = {{"eye_kernels", "eye_pass"},
+                                                        {"gathers", "eye_pass"},
+                                                        {"indirect", "gathers"},
+                                                        {"irradiance_records", "kdtree"},
+                                                        {"irradiance_cache", "kdtree"}};
     for (const Event& s : stages) {
-        if (s.name != "eye_kernels" && s.name != "gathers") continue;
-        bool held = false;
-        for (const Event& p : stages) held |= p.name == "eye_pass" && inside(s, p);
-        EXPECT_TRUE(held) << s.name;
+        if (!kParent.count(s.name)) continue;
+        int held = 0;
+        for (const Event& p : stages)
+            held += p.name == kParent.at(s.name) && inside(s, p);
+        EXPECT_EQ(held, 1) << s.name << " at " << s.begin;
     }
 }
 

@@ -1,4 +1,4 @@
-// Built kernel programs kept on disk (docs/PERFORMANCE.md, "Kernel program cache"):
+// Built kernel programs kept on disk (docs/PERFORMANCE.md, "Kernel caches"):
 // after a build from source the device's binary (CL_PROGRAM_BINARIES) is saved under
 // a key of everything that decides it, and the next build with the same key loads it
 // with clCreateProgramWithBinary instead of compiling. A missing, corrupt or stale

@@ -148,7 +148,9 @@ EyePassResult run_eye_pass(EyePass& eye, const RenderPlan& plan,
         res.eye_rays += tr.eye_rays;
         res.shadow_rays += tr.shadow_rays;
         const int mh = tr.max_hits;
+        const StageTimer indirect_light(profile, "indirect");
         indirect.irradiance(tr, ind_irradiance, pool);
+        indirect_light.stop();
         // Gathers in image order (nanoflann is 1.5-3x faster than in random order).
         pool.ranges(count, [&](int b, int e) {
             for (int i = b; i < e; ++i) {

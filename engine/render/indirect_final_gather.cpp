@@ -8,6 +8,7 @@
 #include <cmath>
 #include <set>
 
+#include "engine/profile/profile.h"
 #include "engine/render/final_gather.h"
 #include "engine/render/indirect.h"
 
@@ -138,6 +139,7 @@ class FinalGatherIndirect final : public IndirectEstimate {
   public:
     explicit FinalGatherIndirect(const RenderContext& c)
         : gather_(c),
+          profile_(c.cl.profile()),
           settings_(c.plan.final_gather),
           width_(c.plan.width),
           height_(c.plan.height),
@@ -145,12 +147,16 @@ class FinalGatherIndirect final : public IndirectEstimate {
 
     void prepare(const PhotonTraceResult& photons, const EstimateSettings& settings,
                  uint32_t seed, HostPool& pool) override {
+        const StageTimer records(profile_, "irradiance_records");
         gather_.prepare(photons, settings, seed, pool);
+        records.stop();
         gathered_pixels_ = world_lookups_ = world_records_ = 0;
         cache_.clear();
         world_.clear();
         record_pixels_.clear();
+        const StageTimer cache(profile_, "irradiance_cache");
         if (settings_.cache) build_cache(pool);
+        cache.stop();
     }
 
     const EstimateSettings& settings() const override { return gather_.estimate(); }
@@ -380,6 +386,7 @@ class FinalGatherIndirect final : public IndirectEstimate {
     }
 
     FinalGather gather_;
+    Profile* profile_;  // the sub-stages' spans (null when not profiling)
     FinalGatherSettings settings_;
     int width_, height_;
     std::vector<Cached> cache_;       // per pixel, with final_gather.cache
