@@ -13,7 +13,7 @@ namespace apm {
 struct PhotonMaps {
     PhotonMap caustic;
     EstimateSettings caustic_estimate;  // resolved (PhotonMap::resolve)
-    double seconds = 0;  // the kdtree stage
+    double seconds = 0;                 // the kdtree stage
 };
 
 // `caustic` and `global`: each map's density-estimate settings for this pass;
