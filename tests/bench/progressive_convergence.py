@@ -170,6 +170,16 @@ def progressive(engine: Path, out: Path, key: str, args: list[str],
     return [seen[n] for n in sorted(seen)]
 
 
+def reload(out: Path, key: str) -> list[Checkpoint]:
+    """A finished run's checkpoints again (--reuse-runs): the copies progressive() left,
+    timed by the final stats' per-pass times."""
+    folder = out / f"progressive_{key}"
+    seconds = json.loads((folder / "x.stats.json").read_text())["progressive"]["pass_seconds"]
+    return [Checkpoint(n, float(sum(seconds[:n])), exr)
+            for exr in sorted(folder.glob("pass_*.exr"))
+            if (n := int(exr.stem.split("_")[1])) <= len(seconds)]
+
+
 def slope(points: list[Checkpoint], lo: float, hi: float) -> tuple[float, float, int]:
     """Least-squares slope of log relMSE against log time over [lo, hi], its standard
     error, and the number of points."""
@@ -338,6 +348,9 @@ def main(argv: list[str] | None = None) -> int:
                         help="adaptive checkpoints (log-spaced) that get a FLIP too")
     parser.add_argument("--doc", help="Markdown file whose section is replaced")
     parser.add_argument("--chart", default="out/bench/progressive_convergence.png")
+    parser.add_argument("--reuse-runs", action="store_true",
+                        help="measure the progressive runs already under --out again "
+                        "instead of rendering them")
     args = parser.parse_args(argv)
     args.argv = argv if argv is not None else sys.argv[1:]
     engine = engine_path(args.engine)
@@ -354,8 +367,9 @@ def main(argv: list[str] | None = None) -> int:
     ref, noise = reference(out, args.reference_spp, sets)
     print("progressive: single-pass adaptive default", file=sys.stderr)
     single_exr = out / "progressive_single.exr"
-    engine_run([str(engine), "render", SCENE, "-o", str(single_exr), "--quiet"] +
-               size_args(sets))
+    if not (args.reuse_runs and single_exr.is_file()):
+        engine_run([str(engine), "render", SCENE, "-o", str(single_exr), "--quiet"] +
+                   size_args(sets))
     single_img = metrics.read_rgb(single_exr)
     single_rel = metrics.relative_mse(single_img, ref.image) - noise
     single_flip = metrics.mean_flip(single_img, ref.image)[0]
@@ -365,7 +379,8 @@ def main(argv: list[str] | None = None) -> int:
     for key, _, extra in MODES:
         seconds = args.reuse_seconds if key == "reuse" else args.seconds
         if seconds > 0:
-            runs[key] = progressive(engine, out, key, extra, seconds, sets)
+            runs[key] = (reload(out, key) if args.reuse_runs else
+                         progressive(engine, out, key, extra, seconds, sets))
     print("progressive: metrics", file=sys.stderr)
     for key, pts in runs.items():
         for c in pts:
