@@ -141,7 +141,8 @@ APM_INLINE bool Photon_PredictedFold(const PathPrediction* p, const float3 corne
 // emitted there. Returns APM_CELL_EDGE if any differs or, for a caustic photon, if the
 // map to the receiver folds inside the cell; else APM_CELL_SPREAD if the caustic
 // photons are predicted to land further apart than b.spread_limit; else 0 (the cell's
-// photon is stored). The seed is the cell's centre, not the jittered photon, so that
+// photon is stored). A non-zero result carries the count of disagreeing corners
+// (APM_CELL_CORNERS_SHIFT), the host's measure of the error refinement removes. The seed is the cell's centre, not the jittered photon, so that
 // whether a cell is refined does not depend on where its photon landed: the stored
 // photons stay an unbiased sample of the cells they stand for.
 APM_INLINE uint Photon_CellRefinement(SceneRef s, __global const Material* materials,
@@ -149,6 +150,9 @@ APM_INLINE uint Photon_CellRefinement(SceneRef s, __global const Material* mater
                                       __global const CausticTarget* targets,
                                       const PhotonCell* cell, float3 origin, float3 start,
                                       int* rays) {
+#ifdef PARAM_PHOTON_ALWAYS_DISAGREE  // tests: every corner disagrees, at every level
+    return APM_CELL_EDGE | (4u << APM_CELL_CORNERS_SHIFT);
+#endif
     float cos_max;
     float3 centre =
         Photon_Direction(light, b, targets, origin, cell->u0 + 0.5f * cell->du,
@@ -170,16 +174,18 @@ APM_INLINE uint Photon_CellRefinement(SceneRef s, __global const Material* mater
     // photon's own Fresnel choice: a decision that depends on it would bias the map.)
     PathPrediction p = Predict_Path(s, materials, ray, &o, APM_PATH_MAX, ~0u);
     *rays += p.length;
-    if (p.disagree != 0u) return APM_CELL_EDGE;
+    if (p.disagree != 0u)
+        return APM_CELL_EDGE | ((uint)popcount(p.disagree & 15u) << APM_CELL_CORNERS_SHIFT);
+    const uint two = 2u << APM_CELL_CORNERS_SHIFT;  // a fold or a spread counts 2
     // The rest concerns caustic photons: ones that reach a diffuse surface after a
     // specular bounce.
     if (b.map != APM_MAP_CAUSTIC || p.length < 2 || p.hit.prim < 0 ||
         Material_IsSpecular(materials[s.prims[p.hit.prim].material].type))
         return 0u;
-    if (Photon_PredictedFold(&p, corner)) return APM_CELL_EDGE;
+    if (Photon_PredictedFold(&p, corner)) return APM_CELL_EDGE | two;
     bool sparse =
         b.spread_limit > 0.0f && Photon_PredictedSpacing(&p, &o) > b.spread_limit;
-    return sparse ? APM_CELL_SPREAD : 0u;
+    return sparse ? APM_CELL_SPREAD | two : 0u;
 }
 
 APM_INLINE void Photon_Store(__global Photon* photons, __global ulong* keys,

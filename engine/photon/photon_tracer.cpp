@@ -105,10 +105,25 @@ std::vector<abi::PhotonCell> PhotonTracer::launch(
     throw std::runtime_error("photon buffers did not grow to the kernel's counts");
 }
 
+namespace {
+
+// A disagreeing cell that refinement may split, with what ranks it against the others.
+struct Candidate {
+    abi::PhotonCell cell;
+    int streak;     // levels in a row at which its whole group of siblings disagreed
+    float benefit;  // predicted error reduction of splitting it
+    int corners() const {
+        return int((cell.flags & APM_CELL_CORNERS_MASK) >> APM_CELL_CORNERS_SHIFT);
+    }
+};
+
+}  // namespace
+
 void PhotonTracer::run_batch(abi::EmitBatch b, int grid_x, int grid_y,
-                             const EmissionSettings& es, const cl::Buffer& targets,
-                             std::vector<abi::Photon>& out, MapStats& stats,
-                             std::vector<RefinedCell>& refined, LayoutBatch* record) {
+                             const EmissionSettings& es, long long budget,
+                             const cl::Buffer& targets, std::vector<abi::Photon>& out,
+                             MapStats& stats, std::vector<RefinedCell>& refined,
+                             LayoutBatch* record) {
     b.coarse_cells = grid_x * grid_y;
     b.max_depth = es.refine ? es.max_depth : 0;
     if (record) record->batch = b;
@@ -120,57 +135,139 @@ void PhotonTracer::run_batch(abi::EmitBatch b, int grid_x, int grid_y,
             cells.push_back({float(x) / float(grid_x), float(y) / float(grid_y),
                              1.0f / float(grid_x), 1.0f / float(grid_y), -1.0f, -1.0f,
                              next_path_++, 0, 0u, 0, 0, 0});
+    const int s = es.split;
+    const size_t group = static_cast<size_t>(s) * s;
+    const long long children = static_cast<long long>(group);
+    long long spent = 0;             // children this batch's refinement added
+    std::vector<Candidate> parents;  // the cells split at the previous level
+    size_t parents_refined_at = 0;   // where their entries start in `refined`
     for (int depth = 0; !cells.empty(); ++depth) {
         if (progress_) progress_(double(coarse_done_) / double(coarse_total_), depth);
-        b.refine = es.refine && depth < es.max_depth ? 1 : 0;
+        // Predictions only where a split can follow: once the budget or max_cells is
+        // spent, the cells are traced as they are (the same photons, without the cost).
+        const bool room =
+            budget - spent >= children && es.max_cells - stats.refined_paths >= children;
+        b.refine = es.refine && depth < es.max_depth && room ? 1 : 0;
+        if (es.refine && depth < es.max_depth && !room)
+            (budget - spent >= children ? stats.cap_reached : stats.budget_reached) =
+                true;
         std::vector<abi::PhotonCell> queued = launch(b, cells, targets, out, stats);
-        if (leaves) {  // both in path order: the cells not queued were traced
-            size_t q = 0;
-            for (const auto& c : cells) {
-                while (q < queued.size() && queued[q].path < c.path) ++q;
-                if (q == queued.size() || queued[q].path != c.path) leaves->push_back(c);
+        // Both in path order: a cell not queued was traced (its photon is stored).
+        std::vector<int> queued_at(cells.size(), -1);
+        for (size_t i = 0, q = 0; i < cells.size(); ++i) {
+            while (q < queued.size() && queued[q].path < cells[i].path) ++q;
+            if (q < queued.size() && queued[q].path == cells[i].path)
+                queued_at[i] = int(q);
+            else if (leaves)
+                leaves->push_back(cells[i]);
+        }
+        std::vector<abi::PhotonCell>
+            unsplit;  // traced as they are, with their whole power
+        // ---- The stop rule: groups whose children all disagree again ----
+        std::vector<Candidate> candidates;
+        std::vector<uint32_t> stopped;  // paths of parents traced unsplit instead
+        if (depth == 0) {
+            for (const auto& c : queued) candidates.push_back({c, 0, 0});
+        } else {
+            for (size_t g = 0; g < parents.size(); ++g) {
+                size_t n = 0;
+                int corners = 0;
+                for (size_t k = g * group; k < (g + 1) * group; ++k)
+                    if (queued_at[k] >= 0) {
+                        ++n;
+                        corners += Candidate{queued[queued_at[k]], 0, 0}.corners();
+                    }
+                const int streak = n == group ? parents[g].streak + 1 : 0;
+                if (n == group && es.stop_levels > 0 && streak >= es.stop_levels) {
+                    // None of its children was stored: the parent's photon replaces them.
+                    abi::PhotonCell p = parents[g].cell;
+                    p.flags &= APM_CELL_EDGE;
+                    unsplit.push_back(p);
+                    stopped.push_back(p.path);
+                    continue;
+                }
+                // The lineage's progress: the disagreeing corners left after the split,
+                // against the parent's (as many children as corners would be none).
+                const double left =
+                    double(corners) / (double(group) * std::max(1, parents[g].corners()));
+                const float lineage = float(std::max(0.0, 1.0 - left));
+                for (size_t k = g * group; k < (g + 1) * group; ++k)
+                    if (queued_at[k] >= 0)
+                        candidates.push_back({queued[queued_at[k]], streak, lineage});
             }
         }
-        // ---- Within adaptive.max_cells: the cells whose children no longer fit are
-        // traced as they are (their photons stand for the whole cell) ----
-        const long long children = static_cast<long long>(es.split) * es.split;
-        const long long fit =
+        for (auto& c : candidates)
+            c.benefit = (depth == 0 ? 1.0f : c.benefit) * c.corners();
+        if (!stopped.empty()) {  // they end unsplit: no longer refined cells
+            stats.stopped_cells += static_cast<long long>(stopped.size());
+            stats.refined_cells -= static_cast<long long>(stopped.size());
+            auto first = refined.begin() + static_cast<long>(parents_refined_at);
+            refined.erase(std::remove_if(first, refined.end(),
+                                         [&](const RefinedCell& r) {
+                                             return std::binary_search(stopped.begin(),
+                                                                       stopped.end(),
+                                                                       r.cell.path);
+                                         }),
+                          refined.end());
+        }
+        // ---- Within the budget and adaptive.max_cells: the cells of most predicted
+        // benefit are split, the others traced as they are ----
+        const long long fit_budget = std::max(0LL, budget - spent) / children;
+        const long long fit_cap =
             std::max(0LL, es.max_cells - stats.refined_paths) / children;
-        if (static_cast<long long>(queued.size()) > fit) {
-            std::vector<abi::PhotonCell> unsplit(queued.begin() + fit, queued.end());
-            queued.resize(fit);
-            stats.cap_reached = true;
+        const long long fit = std::min(fit_budget, fit_cap);
+        if (static_cast<long long>(candidates.size()) > fit) {
+            (fit_cap <= fit_budget ? stats.cap_reached : stats.budget_reached) = true;
+            std::vector<size_t> order(candidates.size());
+            std::iota(order.begin(), order.end(), size_t(0));
+            std::stable_sort(order.begin(), order.end(), [&](size_t x, size_t y) {
+                return candidates[x].benefit > candidates[y].benefit;
+            });
+            std::vector<char> keep(candidates.size(), 0);
+            for (long long i = 0; i < fit; ++i) keep[order[i]] = 1;
+            std::vector<Candidate> kept;
+            for (size_t i = 0; i < candidates.size(); ++i) {
+                if (keep[i])
+                    kept.push_back(candidates[i]);
+                else
+                    unsplit.push_back(candidates[i].cell);
+            }
+            candidates.swap(kept);  // still in path order
+        }
+        if (!unsplit.empty()) {
             abi::EmitBatch leaf = b;
             leaf.refine = 0;
             launch(leaf, unsplit, targets, out, stats);
             stats.emitted -= static_cast<long long>(unsplit.size());  // counted above
             if (leaves) leaves->insert(leaves->end(), unsplit.begin(), unsplit.end());
         }
-        stats.refined_paths += static_cast<long long>(queued.size()) * children;
-        stats.refined_cells += static_cast<long long>(queued.size());
-        for (const auto& c : queued) {
-            refined.push_back({b.light, b.map, c});
-            stats.refined_for_spread += (c.flags & APM_CELL_SPREAD) != 0;
+        spent += static_cast<long long>(candidates.size()) * children;
+        stats.refined_paths += static_cast<long long>(candidates.size()) * children;
+        stats.refined_cells += static_cast<long long>(candidates.size());
+        parents_refined_at = refined.size();
+        for (const auto& c : candidates) {
+            refined.push_back({b.light, b.map, c.cell});
+            stats.refined_for_spread += (c.cell.flags & APM_CELL_SPREAD) != 0;
         }
-        // ---- Split each queued cell into split x split children ----
+        // ---- Split each candidate into split x split children ----
         cells.clear();
-        const int s = es.split;
-        for (const auto& parent : queued) {
+        for (const auto& parent : candidates) {
             for (int j = 0; j < s; ++j) {
                 for (int i = 0; i < s; ++i) {
-                    abi::PhotonCell c = parent;
-                    c.du = parent.du / float(s);
-                    c.dv = parent.dv / float(s);
-                    c.u0 = parent.u0 + float(i) * c.du;
-                    c.v0 = parent.v0 + float(j) * c.dv;
+                    abi::PhotonCell c = parent.cell;
+                    c.du = parent.cell.du / float(s);
+                    c.dv = parent.cell.dv / float(s);
+                    c.u0 = parent.cell.u0 + float(i) * c.du;
+                    c.v0 = parent.cell.v0 + float(j) * c.dv;
                     c.path = next_path_++;
-                    c.depth = parent.depth + 1;
+                    c.depth = parent.cell.depth + 1;
                     c.flags =
-                        parent.flags & ~APM_CELL_SPREAD;  // the edge bit is inherited
+                        parent.cell.flags & APM_CELL_EDGE;  // the edge bit is inherited
                     cells.push_back(c);
                 }
             }
         }
+        parents.swap(candidates);
     }
     coarse_done_ += static_cast<long long>(grid_x) * grid_y;
 }
@@ -187,9 +284,22 @@ PhotonTraceResult PhotonTracer::trace(const EmissionSettings& settings, uint32_t
         std::max(1, settings.global + (targets_.empty() ? 0 : settings.caustic));
     std::vector<double> power;
     for (const auto& l : lights_) power.push_back(l.power_lum);
+    // A batch's share of its map's refinement budget: what the batches before it left,
+    // in proportion to its coarse cells among those still to come.
+    auto share = [](long long map_budget, const MapStats& st, long long cells,
+                    long long& coarse_left) {
+        const long long left = std::max(0LL, map_budget - st.refined_paths);
+        const long long b = coarse_left > 0
+                                ? static_cast<long long>(double(left) * double(cells) /
+                                                         double(coarse_left))
+                                : 0;
+        coarse_left -= cells;
+        return b;
+    };
 
     // ---- Global map: every light's whole emission domain ----
     std::vector<int> global = split_budget(settings.global, power);
+    long long global_left = settings.global;
     cl::Buffer no_targets = upload(cl_, std::vector<abi::CausticTarget>{});
     for (size_t li = 0; li < lights_.size(); ++li) {
         if (global[li] == 0) continue;
@@ -204,8 +314,11 @@ PhotonTraceResult PhotonTracer::trace(const EmissionSettings& settings, uint32_t
         b.max_bounces = settings.max_bounces;
         const float extent = abi::Light_PowerScale(l.type, l.area);
         b.power_scale = extent;
-        run_batch(b, gx, gy, settings, no_targets, result.global, result.global_stats,
-                  result.refined, layout ? &layout->batches.emplace_back() : nullptr);
+        const long long budget =
+            share(settings.global_budget, result.global_stats, global[li], global_left);
+        run_batch(b, gx, gy, settings, budget, no_targets, result.global,
+                  result.global_stats, result.refined,
+                  layout ? &layout->batches.emplace_back() : nullptr);
         Vec3 le(l.radiance.x, l.radiance.y, l.radiance.z);
         result.global_stats.emitted_power =
             result.global_stats.emitted_power + le * extent;
@@ -214,6 +327,12 @@ PhotonTraceResult PhotonTracer::trace(const EmissionSettings& settings, uint32_t
     // ---- Caustic map: towards the specular objects' bounding spheres ----
     if (!targets_.empty() && settings.caustic > 0) {
         std::vector<int> caustic = split_budget(settings.caustic, power);
+        // Sub-gather-radius objects are left to the gather radius (docs/METHOD.md §8).
+        auto refinable = [&](const abi::CausticTarget& t) {
+            return t.radius >= settings.caustic_min_radius;
+        };
+        std::vector<std::vector<int>> cells_of(lights_.size());
+        long long caustic_left = 0;
         for (size_t li = 0; li < lights_.size(); ++li) {
             if (caustic[li] == 0) continue;
             const abi::Light& l = lights_[li];
@@ -228,7 +347,13 @@ PhotonTraceResult PhotonTracer::trace(const EmissionSettings& settings, uint32_t
                 double d2 = dot(d, d), r2 = double(t.radius) * t.radius;
                 omega.push_back(d2 > r2 ? 1.0 - std::sqrt(1.0 - r2 / d2) : 0.0);
             }
-            std::vector<int> cells = split_budget(caustic[li], omega);
+            cells_of[li] = split_budget(caustic[li], omega);
+            for (size_t k = 0; k < targets_.size(); ++k)
+                caustic_left += refinable(targets_[k]) ? cells_of[li][k] : 0;
+        }
+        for (size_t li = 0; li < lights_.size(); ++li) {
+            if (caustic[li] == 0) continue;
+            const std::vector<int>& cells = cells_of[li];
             std::vector<abi::CausticTarget> targets = targets_;
             for (size_t k = 0; k < targets.size(); ++k) targets[k].cells = cells[k];
             cl::Buffer tbuf = upload(cl_, targets);
@@ -246,8 +371,13 @@ PhotonTraceResult PhotonTracer::trace(const EmissionSettings& settings, uint32_t
                 b.spread_limit = settings.caustic_spread_limit;
                 LayoutBatch* record = nullptr;
                 if (layout) (record = &layout->batches.emplace_back())->targets = targets;
-                run_batch(b, gx, gy, settings, tbuf, result.caustic, result.caustic_stats,
-                          result.refined, record);
+                const long long budget =
+                    refinable(targets_[k])
+                        ? share(settings.caustic_budget, result.caustic_stats, cells[k],
+                                caustic_left)
+                        : 0;
+                run_batch(b, gx, gy, settings, budget, tbuf, result.caustic,
+                          result.caustic_stats, result.refined, record);
             }
         }
     }
@@ -272,6 +402,8 @@ PhotonTraceResult PhotonTracer::trace(const EmissionLayout& layout, uint32_t see
         out->refined_for_spread = in->refined_for_spread;
         out->refined_paths = in->refined_paths;
         out->cap_reached = in->cap_reached;
+        out->budget_reached = in->budget_reached;
+        out->stopped_cells = in->stopped_cells;
         out->emitted_power = in->emitted_power;
     }
     result.refined = layout.refined;

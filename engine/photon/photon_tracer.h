@@ -20,6 +20,8 @@ struct MapStats {
     long long refined_for_spread = 0;  // of those, for the caustic spread limit alone
     long long refined_paths = 0;       // children traced (at most max_cells)
     bool cap_reached = false;          // refinement stopped at max_cells
+    bool budget_reached = false;       // some cells left unsplit by the refinement budget
+    long long stopped_cells = 0;       // refined cells traced unsplit by the stop rule
     Vec3 emitted_power;  // sum of emitted photon powers, W (global map: exact)
     long long rays = 0;  // rays traced for this map
 };
@@ -75,6 +77,17 @@ struct EmissionSettings {
     // Caustic cells whose photons are predicted to land further apart than this on the
     // receiver are refined too (scene units; 0: only disagreeing cells).
     float caustic_spread_limit = 0;
+    // ---- The weak case (docs/METHOD.md §8) ----
+    // Children refinement may add to each map, shared among its batches by their coarse
+    // cells and spent level by level on the cells of most predicted error reduction;
+    // the cells left over are traced unsplit. Unlike max_cells, reaching it is expected.
+    long long caustic_budget = 1LL << 40, global_budget = 1LL << 40;
+    // A refined cell whose split x split children all disagree again, stop_levels
+    // levels in a row, is traced unsplit instead of its children (0: never).
+    int stop_levels = 0;
+    // Caustic targets smaller than this (the gather radius) get no refinement budget:
+    // the gather blurs their caustics whatever refinement does.
+    float caustic_min_radius = 0;
 };
 
 class PhotonTracer {
@@ -97,10 +110,12 @@ class PhotonTracer {
     // Traces the coarse grid_x * grid_y cells of one batch and, level by level, the
     // children of the cells the kernel queued for refinement.
     // `record` (optional) receives the batch and the cells it traced unsplit.
+    // `budget`: the children its refinement may add.
     void run_batch(abi::EmitBatch batch, int grid_x, int grid_y,
-                   const EmissionSettings& es, const cl::Buffer& targets,
-                   std::vector<abi::Photon>& out, MapStats& stats,
-                   std::vector<RefinedCell>& refined, LayoutBatch* record);
+                   const EmissionSettings& es, long long budget,
+                   const cl::Buffer& targets, std::vector<abi::Photon>& out,
+                   MapStats& stats, std::vector<RefinedCell>& refined,
+                   LayoutBatch* record);
     // One kernel launch over `cells`; appends the stored photons (in path order) and
     // returns the queued cells (in path order).
     std::vector<abi::PhotonCell> launch(abi::EmitBatch b,

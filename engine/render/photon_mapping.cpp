@@ -15,7 +15,9 @@ nlohmann::json map_json(const MapStats& m) {
             {"stored", m.stored},
             {"refined_cells", m.refined_cells},
             {"refined_for_spread", m.refined_for_spread},
-            {"cap_reached", m.cap_reached}};
+            {"cap_reached", m.cap_reached},
+            {"budget_reached", m.budget_reached},
+            {"stopped_cells", m.stopped_cells}};
 }
 
 }  // namespace

@@ -58,6 +58,13 @@ RenderPlan make_plan(const Scene& scene, int threads) {
     es.max_depth = scene.adaptive.max_depth;
     es.max_cells = scene.adaptive.max_cells;
     es.caustic_spread_limit = scene.adaptive.caustic_spread * scene.photons.max_radius;
+    // The refinement budgets are multiples of the conventional emission (photons.*).
+    es.caustic_budget =
+        std::llround(double(scene.adaptive.caustic_budget) * scene.photons.caustic);
+    es.global_budget =
+        std::llround(double(scene.adaptive.global_budget) * scene.photons.global);
+    es.stop_levels = scene.adaptive.stop_levels;
+    es.caustic_min_radius = scene.photons.max_radius;
 
     EyeSettings& eye = p.eye;
     eye.adaptive_aa = adaptive && scene.adaptive.aa && scene.sampling.aa > 1;
@@ -117,7 +124,9 @@ RenderPlan make_plan(const Scene& scene, int threads) {
 
 // The sub-settings as JSON objects, field by field under their C++ names.
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(EmissionSettings, caustic, global, max_bounces, refine,
-                                   split, max_depth, max_cells, caustic_spread_limit)
+                                   split, max_depth, max_cells, caustic_spread_limit,
+                                   caustic_budget, global_budget, stop_levels,
+                                   caustic_min_radius)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(PathSettings, spp, max_depth, rr_depth)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(EyeSettings, adaptive_aa, adaptive_light, aa_midpoints,
                                    aa_n, light_samples_x, light_samples_y,

@@ -139,6 +139,12 @@ struct AdaptiveSettings {
     // Caustic cells also split where their photons are predicted to land further apart
     // than this many gather radii (photons.max_radius); 0: edges only.
     float caustic_spread = 0.0f;
+    // The weak case (docs/METHOD.md §8): children refinement may add to each map, as a
+    // multiple of its conventional budget (photons.*), and the levels in a row of
+    // all-disagreeing children after which a cell stops refining (0: never).
+    float caustic_budget = 4.0f;
+    float global_budget = 0.15f;
+    int stop_levels = 2;
     bool aa_midpoints = false;         // AA: predict at the 4 edge midpoints too
     float highlight_threshold = 0.1f;  // Phong lobe value, relative to its peak
 };

@@ -150,6 +150,10 @@ typedef struct PhotonCell {
 
 #define APM_CELL_EDGE 1u    // this cell or an ancestor straddled an edge
 #define APM_CELL_SPREAD 2u  // on a queued cell: refined for its photons' spread only
+// On a queued cell: how many of its 4 corners' predicted classifications differ from
+// the centre's (a fold or a spread counts 2), bits 8-10; the host ranks cells by it.
+#define APM_CELL_CORNERS_SHIFT 8
+#define APM_CELL_CORNERS_MASK 0x700u
 
 // A caustic target: a bounding sphere of one specular object.
 typedef struct CausticTarget {
