@@ -175,35 +175,38 @@ TEST(WeakCase, BudgetCapsTheRefinedCells) {
     }
 }
 
-// Cornell under the defaults refines the same global cells as without budget or stop
-// (the budget does not bind there), and nearly as many caustic cells (which ones moves
-// with the random light points, since a stop shifts the path ids after it).
+// Cornell under the defaults refines exactly the cells it refines without budgets (they
+// do not bind there, and its specular spheres are larger than the gather radius), so
+// its image is unchanged; the stop rule, off by default, trims only a few percent.
 TEST(WeakCase, CornellStillRefinesItsEdges) {
-    Scene def = load_scene("scenes/cornell.yaml", {});
-    Scene unlimited =
-        load_scene("scenes/cornell.yaml", {{"adaptive.stop_levels", "0"},
-                                           {"adaptive.caustic_budget", "100"},
-                                           {"adaptive.global_budget", "100"}});
-    PhotonTraceResult a = trace(def), b = trace(unlimited);
-    // Path ids move after a stop, so cells are compared by where they are.
-    auto cells = [](const PhotonTraceResult& r, int map) {
-        std::multiset<std::tuple<int, float, float>> s;
+    auto refined = [](const std::vector<Override>& sets) {
+        PhotonTraceResult r = trace(load_scene("scenes/cornell.yaml", sets));
+        // Path ids move after a stop, so cells are compared by where they are.
+        std::array<std::multiset<std::tuple<int, float, float>>, 2> s;
         for (const auto& rc : r.refined)
-            if (rc.map == map) s.insert({rc.cell.depth, rc.cell.u0, rc.cell.v0});
+            s[rc.map == APM_MAP_CAUSTIC].insert({rc.cell.depth, rc.cell.u0, rc.cell.v0});
+        EXPECT_FALSE(r.global_stats.budget_reached);
+        EXPECT_FALSE(r.caustic_stats.budget_reached);
         return s;
     };
-    const auto ga = cells(a, APM_MAP_GLOBAL), gb = cells(b, APM_MAP_GLOBAL);
-    const auto ca = cells(a, APM_MAP_CAUSTIC), cb = cells(b, APM_MAP_CAUSTIC);
-    std::printf("global refined %zu / %zu, caustic %zu / %zu, stopped %lld\n", ga.size(),
-                gb.size(), ca.size(), cb.size(), a.caustic_stats.stopped_cells);
-    EXPECT_FALSE(a.global_stats.budget_reached);
-    EXPECT_FALSE(a.caustic_stats.budget_reached);
-    EXPECT_GT(gb.size(), 10000u);
-    // Measured: 14,233 of 14,328 global cells (19 stopped at depth 1 take their 4-cell
-    // subtrees with them), 13,635 of 13,924 caustic.
-    EXPECT_GT(double(ga.size()), 0.98 * gb.size());
-    EXPECT_GT(double(ca.size()), 0.95 * cb.size());
-    EXPECT_TRUE(std::includes(gb.begin(), gb.end(), ga.begin(), ga.end()));
+    const auto def = refined({});
+    const auto unlimited =
+        refined({{"adaptive.caustic_budget", "100"}, {"adaptive.global_budget", "100"}});
+    const auto stopped = refined({{"adaptive.stop_levels", "2"}});
+    std::printf(
+        "refined global / caustic: defaults %zu / %zu, no budgets %zu / %zu, "
+        "stop_levels 2 %zu / %zu\n",
+        def[0].size(), def[1].size(), unlimited[0].size(), unlimited[1].size(),
+        stopped[0].size(), stopped[1].size());
+    EXPECT_GT(def[0].size(), 10000u);
+    EXPECT_GT(def[1].size(), 10000u);
+    EXPECT_EQ(def[0], unlimited[0]);
+    EXPECT_EQ(def[1], unlimited[1]);
+    // Measured: 14,233 of 14,328 global cells, 13,635 of 13,924 caustic.
+    EXPECT_GT(double(stopped[0].size()), 0.98 * def[0].size());
+    EXPECT_GT(double(stopped[1].size()), 0.95 * def[1].size());
+    EXPECT_TRUE(std::includes(def[0].begin(), def[0].end(), stopped[0].begin(),
+                              stopped[0].end()));
 }
 
 // The weak case under the default budgets: the global children stay within 0.15 x

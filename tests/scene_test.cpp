@@ -117,7 +117,7 @@ TEST(SceneDefaults, SettingsJsonHoldsEveryEffectiveSetting) {
         "adaptive": {"photons": true, "light": true, "aa": true, "order": 1,
                      "caustic": 5000, "global": 100000, "split": 2, "max_depth": 3,
                      "max_cells": 1000000, "caustic_spread": 0, "caustic_budget": 4,
-                     "global_budget": 0.15, "stop_levels": 2, "aa_midpoints": false,
+                     "global_budget": 0.15, "stop_levels": 0, "aa_midpoints": false,
                      "highlight_threshold": 0.1},
         "final_gather": {"rays": 64, "record_stride": 4, "cache": false,
                          "cache_spacing": 8, "cache_threshold": 0.1},

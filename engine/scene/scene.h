@@ -144,7 +144,7 @@ struct AdaptiveSettings {
     // all-disagreeing children after which a cell stops refining (0: never).
     float caustic_budget = 4.0f;
     float global_budget = 0.15f;
-    int stop_levels = 2;
+    int stop_levels = 0;
     bool aa_midpoints = false;         // AA: predict at the 4 edge midpoints too
     float highlight_threshold = 0.1f;  // Phong lobe value, relative to its peak
 };
