@@ -58,11 +58,15 @@ RenderPlan make_plan(const Scene& scene, int threads) {
     es.max_depth = scene.adaptive.max_depth;
     es.max_cells = scene.adaptive.max_cells;
     es.caustic_spread_limit = scene.adaptive.caustic_spread * scene.photons.max_radius;
-    // The refinement budgets are multiples of the conventional emission (photons.*).
-    es.caustic_budget =
-        std::llround(double(scene.adaptive.caustic_budget) * scene.photons.caustic);
+    // The refinement budgets are multiples of the conventional emission (photons.*), or
+    // of the coarse one where a scene gives adaptive mode the larger budget.
+    auto budget = [](float multiple, int conventional, int coarse) {
+        return std::llround(double(multiple) * std::max(conventional, coarse));
+    };
+    es.caustic_budget = budget(scene.adaptive.caustic_budget, scene.photons.caustic,
+                               scene.adaptive.caustic);
     es.global_budget =
-        std::llround(double(scene.adaptive.global_budget) * scene.photons.global);
+        budget(scene.adaptive.global_budget, scene.photons.global, scene.adaptive.global);
     es.stop_levels = scene.adaptive.stop_levels;
     es.caustic_min_radius = scene.photons.max_radius;
 
