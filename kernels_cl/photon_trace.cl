@@ -142,9 +142,10 @@ APM_INLINE bool Photon_PredictedFold(const PathPrediction* p, const float3 corne
 // map to the receiver folds inside the cell; else APM_CELL_SPREAD if the caustic
 // photons are predicted to land further apart than b.spread_limit; else 0 (the cell's
 // photon is stored). A non-zero result carries the count of disagreeing corners
-// (APM_CELL_CORNERS_SHIFT), the host's measure of the error refinement removes. The seed is the cell's centre, not the jittered photon, so that
-// whether a cell is refined does not depend on where its photon landed: the stored
-// photons stay an unbiased sample of the cells they stand for.
+// (APM_CELL_CORNERS_SHIFT), the host's measure of the error refinement removes. The seed
+// is the cell's centre, not the jittered photon, so that whether a cell is refined does
+// not depend on where its photon landed: the stored photons stay an unbiased sample of
+// the cells they stand for.
 APM_INLINE uint Photon_CellRefinement(SceneRef s, __global const Material* materials,
                                       __global const Light* light, EmitBatch b,
                                       __global const CausticTarget* targets,
@@ -175,7 +176,8 @@ APM_INLINE uint Photon_CellRefinement(SceneRef s, __global const Material* mater
     PathPrediction p = Predict_Path(s, materials, ray, &o, APM_PATH_MAX, ~0u);
     *rays += p.length;
     if (p.disagree != 0u)
-        return APM_CELL_EDGE | ((uint)popcount(p.disagree & 15u) << APM_CELL_CORNERS_SHIFT);
+        return APM_CELL_EDGE |
+               ((uint)popcount(p.disagree & 15u) << APM_CELL_CORNERS_SHIFT);
     const uint two = 2u << APM_CELL_CORNERS_SHIFT;  // a fold or a spread counts 2
     // The rest concerns caustic photons: ones that reach a diffuse surface after a
     // specular bounce.
