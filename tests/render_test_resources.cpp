@@ -240,10 +240,14 @@ TEST(ResourceCli, TinyMaxCellsStopsRefinementWithAWarning) {
     EXPECT_TRUE(cap.stats["resources"]["estimate_bytes"].get<double>() > 1e8);
 }
 
+// A split that would add 10^10 children a cell: with the refinement budget lifted,
+// adaptive.max_cells caps it (with its warning); with the default budget, the budget
+// does, silently. Either way no cell is split and no light is lost.
 TEST(ResourceCli, HugeSplitIsCappedNotRunaway) {
     TempDir dir;
     auto t = std::chrono::steady_clock::now();
-    const Capped c = render_small(dir, "split", "--set adaptive.split=100000");
+    const Capped c = render_small(
+        dir, "split", "--set adaptive.split=100000 --set adaptive.global_budget=1000000");
     const double s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
     ASSERT_EQ(c.run.code, 0) << c.run.err;
@@ -252,6 +256,12 @@ TEST(ResourceCli, HugeSplitIsCappedNotRunaway) {
     EXPECT_NE(c.run.err.find("adaptive.max_cells"), std::string::npos) << c.run.err;
     EXPECT_GT(c.indirect_mean, 0);
     EXPECT_LT(s, 30.0);
+
+    const Capped b = render_small(dir, "budget", "--set adaptive.split=100000");
+    ASSERT_EQ(b.run.code, 0) << b.run.err;
+    EXPECT_TRUE(b.stats["photons"]["global"]["budget_reached"].get<bool>());
+    EXPECT_EQ(b.stats["photons"]["global"]["refined_cells"].get<long long>(), 0);
+    EXPECT_NEAR(b.indirect_mean / c.indirect_mean, 1.0, 0.05);
 }
 
 }  // namespace
