@@ -33,6 +33,7 @@ FinalGather::FinalGather(const RenderContext& c)
     params_.rays_y = c.plan.final_gather.rays_y;
     params_.max_specular_depth = c.plan.eye.max_specular_depth;
     record_stride_ = c.plan.final_gather.record_stride;
+    cache_ = c.plan.final_gather.cache;
 }
 
 void FinalGather::prepare(const PhotonTraceResult& photons,
@@ -40,8 +41,12 @@ void FinalGather::prepare(const PhotonTraceResult& photons,
                           HostPool& pool) {
     map_ = PhotonMap(photons.global);
     estimate_ = map_.resolve(settings);
-    records_ = IrradianceRecords(map_, record_stride_, estimate_,
-                                 [&](int n, auto f) { pool.ranges(n, f); });
+    // The records serve the nearest-record lookup and the cache's smooth field; an
+    // uncached progressive pass reads neither.
+    records_ = lookup_records() || cache_
+                   ? IrradianceRecords(map_, record_stride_, estimate_,
+                                       [&](int n, auto f) { pool.ranges(n, f); })
+                   : IrradianceRecords();
     params_.seed = seed;
     rays_ = record_misses_ = 0;
 }

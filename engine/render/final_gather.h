@@ -67,6 +67,7 @@ class FinalGather {
     mutable cl::Kernel trace_, dual_;
     abi::GatherParams params_{};
     int record_stride_ = 4;
+    bool cache_ = false;  // final_gather.cache: records() reads the smooth field
     PhotonMap map_;
     IrradianceRecords records_;
     // This pass's counts (the rendering thread calls gather() and records()).
