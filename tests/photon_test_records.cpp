@@ -3,10 +3,14 @@
 // agrees, so a record on a perpendicular face next to the query is passed over.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <limits>
+#include <random>
+#include <set>
 #include <vector>
 
 #include "engine/photon/irradiance_records.h"
+#include "engine/photon/radius_grid.h"
 
 namespace apm {
 namespace {
@@ -91,6 +95,105 @@ TEST(IrradianceRecords, NormalTestRejectsTheRecordOnAPerpendicularFace) {
     EXPECT_EQ(e.x, nearest_agreeing(records, Vec3(0.004f, 0.0f, 1.0f), floor));
     // A normal halfway between the faces agrees with neither.
     EXPECT_FALSE(records.lookup(x, normalize(Vec3(1, 1, 0)), e));
+}
+
+// The squared distance as nanoflann's L2 metric sums it (x, then y, then z).
+float l2(Vec3 x, const abi::Photon& p) {
+    float d2 = 0, t = x.x - p.position.x;
+    d2 += t * t;
+    t = x.y - p.position.y;
+    d2 += t * t;
+    t = x.z - p.position.z;
+    d2 += t * t;
+    return d2;
+}
+
+TEST(RadiusGrid, QueryFindsExactlyThePointsWithinTheRadius) {
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    std::vector<abi::Photon> pts;
+    for (int i = 0; i < 4000; ++i)  // a cloud, a dense cluster and a far-away copy
+        pts.push_back(make_photon(Vec3(u(rng), u(rng), u(rng)), Vec3(0, 1, 0), Vec3(1)));
+    for (int i = 0; i < 2000; ++i)
+        pts.push_back(
+            make_photon(Vec3(0.3f, 0.3f, 0.3f) + Vec3(u(rng), u(rng), u(rng)) * 0.05f,
+                        Vec3(0, 1, 0), Vec3(1)));
+    // 2^21 cells of 2r away the keys wrap: those points share cells with the cloud's.
+    const float r = 0.07f, wrap = 2.0f * r * float(1 << 21);
+    for (int i = 0; i < 500; ++i)
+        pts.push_back(make_photon(Vec3(u(rng) + wrap, u(rng), u(rng) - wrap),
+                                  Vec3(0, 1, 0), Vec3(1)));
+    const RadiusGrid grid(pts, r);
+    for (int q = 0; q < 300; ++q) {
+        Vec3 x(u(rng), u(rng), u(rng));
+        if (q % 3 == 1) x = Vec3(0.3f, 0.3f, 0.3f) + x * 0.06f;
+        if (q % 3 == 2) x = x + Vec3(wrap, 0, -wrap);
+        std::set<uint32_t> expected, found;
+        for (uint32_t i = 0; i < pts.size(); ++i)
+            if (l2(x, pts[i]) < r * r) expected.insert(i);
+        grid.query(x, [&](uint32_t i, float d2) {
+            EXPECT_TRUE(found.insert(i).second) << "point " << i << " returned twice";
+            EXPECT_EQ(d2, l2(x, pts[i]));  // bit for bit, as the kd-tree computes it
+        });
+        EXPECT_EQ(found, expected) << "query " << q;
+    }
+}
+
+// The smooth field, by brute force: the k nearest records within h whose normal passes
+// the map's agreement test, then those within kNormalAgree, weighted (1 - d^2/h^2)^2.
+Vec3 smooth_brute_force(const IrradianceRecords& records, const EstimateSettings& s,
+                        Vec3 x, Vec3 n) {
+    std::vector<std::pair<float, const abi::Photon*>> near;
+    for (const abi::Photon& r : records.records())
+        if (l2(x, r) < s.max_radius * s.max_radius &&
+            photon_normal_agrees(r.normal_oct, n))
+            near.push_back({l2(x, r), &r});
+    std::sort(near.begin(), near.end(),
+              [](const auto& a, const auto& b) { return a.first < b.first; });
+    if (near.size() > size_t(IrradianceRecords::kSmoothCandidates))
+        near.resize(IrradianceRecords::kSmoothCandidates);
+    double w = 0, e = 0;
+    for (const auto& [d2, r] : near) {
+        if (!(dot(decode_oct(r->normal_oct), n) > IrradianceRecords::kNormalAgree))
+            continue;
+        const double t = 1.0 - double(d2) / (double(s.max_radius) * s.max_radius);
+        w += t * t;
+        e += t * t * r->power.x;
+    }
+    return Vec3(float(e / w));
+}
+
+TEST(IrradianceRecords, SmoothFieldTakesTheNearestAgreeingRecordsWithinTheRadius) {
+    // Photons of varying power on the corner's floor and wall, dense enough that more
+    // than kSmoothCandidates records lie within h (the cap is exercised).
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    std::vector<abi::Photon> ph;
+    for (int i = 0; i < 60000; ++i) {
+        const float a = u(rng), b = u(rng), p = 1.0f + a + 2.0f * b;
+        ph.push_back(u(rng) < 0.5f
+                         ? make_photon(Vec3(a, 0, b), Vec3(0, 1, 0), Vec3(p * 1e-4f))
+                         : make_photon(Vec3(0, a, b), Vec3(1, 0, 0), Vec3(p * 3e-4f)));
+    }
+    const EstimateSettings s{40, 0.08f, PhotonFilter::Cone, 1.1f};
+    PhotonMap map(std::move(ph));
+    IrradianceRecords records(map, 4, s, serial);
+    int capped = 0;
+    for (int q = 0; q < 200; ++q) {
+        const bool on_floor = q % 2;
+        const float a = u(rng), b = u(rng);
+        const Vec3 x = on_floor ? Vec3(a, 0, b) : Vec3(0, a, b);
+        const Vec3 n = on_floor ? Vec3(0, 1, 0) : Vec3(1, 0, 0);
+        int within = 0;
+        for (const abi::Photon& r : records.records())
+            within += l2(x, r) < s.max_radius * s.max_radius &&
+                      photon_normal_agrees(r.normal_oct, n);
+        capped += within > IrradianceRecords::kSmoothCandidates;
+        Vec3 e, grad[3];
+        ASSERT_TRUE(records.smooth(x, n, e, grad)) << q;
+        EXPECT_NEAR(e.x, smooth_brute_force(records, s, x, n).x, 2e-6f * e.x) << q;
+    }
+    EXPECT_GT(capped, 100);  // most queries had more records within h than the cap
 }
 
 }  // namespace

@@ -7,21 +7,55 @@ namespace apm {
 
 void IrradianceRecords::build(std::vector<abi::Photon> records,
                               const EstimateSettings& settings) {
+    normals_.resize(records.size());
+    for (size_t i = 0; i < records.size(); ++i)
+        normals_[i] = decode_oct(records[i].normal_oct);
     records_ = PhotonMap(std::move(records));
     search_ = settings;
     search_.k = kCandidates;
     search_.max_radius = 2.0f * settings.max_radius;
     smooth_ = settings;
     smooth_.k = kSmoothCandidates;
+    // The smooth field's search has one radius: the grid's, unless a cell would hold so
+    // many records that the kd-tree is faster.
+    grid_ = RadiusGrid(records_.photons(), smooth_.fixed_radius > 0 ? smooth_.fixed_radius
+                                                                    : smooth_.max_radius);
+    if (grid_.mean_occupancy() > kGridMaxOccupancy) grid_ = RadiusGrid();
+}
+
+const std::vector<PhotonNeighbor>& IrradianceRecords::smooth_candidates(Vec3 x,
+                                                                        Vec3 n) const {
+    if (grid_.empty()) return agreeing(x, n, smooth_);
+    // What the kd-tree's search returns: the k nearest agreeing records within the
+    // radius (all of them with a fixed radius), then those within kNormalAgree, nearest
+    // first.
+    thread_local std::vector<PhotonNeighbor> found;
+    found.clear();
+    const std::vector<abi::Photon>& rec = records_.photons();
+    grid_.query(x, [&](uint32_t i, float d2) {
+        if (photon_normal_agrees(rec[i].normal_oct, n)) found.push_back({i, d2});
+    });
+    const auto nearer = [](const PhotonNeighbor& a, const PhotonNeighbor& b) {
+        return a.dist2 < b.dist2;
+    };
+    const size_t k = static_cast<size_t>(smooth_.k);
+    if (!(smooth_.fixed_radius > 0) && found.size() > k) {
+        std::nth_element(found.begin(), found.begin() + (k - 1), found.end(), nearer);
+        found.resize(k);
+    }
+    std::erase_if(found, [&](const PhotonNeighbor& f) {
+        return !(dot(normals_[f.index], n) > kNormalAgree);
+    });
+    std::sort(found.begin(), found.end(), nearer);
+    return found;
 }
 
 const std::vector<PhotonNeighbor>& IrradianceRecords::agreeing(
     Vec3 x, Vec3 n, const EstimateSettings& search) const {
     thread_local std::vector<PhotonNeighbor> found;
     found = records_.gather(x, n, search);
-    const std::vector<abi::Photon>& rec = records_.photons();
     std::erase_if(found, [&](const PhotonNeighbor& f) {
-        return !(dot(decode_oct(rec[f.index].normal_oct), n) > kNormalAgree);
+        return !(dot(normals_[f.index], n) > kNormalAgree);
     });
     std::sort(found.begin(), found.end(),
               [](const PhotonNeighbor& a, const PhotonNeighbor& b) {
@@ -31,15 +65,21 @@ const std::vector<PhotonNeighbor>& IrradianceRecords::agreeing(
 }
 
 bool IrradianceRecords::lookup(Vec3 x, Vec3 n, Vec3& irradiance) const {
-    const std::vector<PhotonNeighbor>& found = agreeing(x, n, search_);
-    if (found.empty()) return false;
-    const abi::Float3& e = records_.photons()[found.front().index].power;
+    thread_local std::vector<PhotonNeighbor> found;
+    found = records_.gather(x, n, search_);
+    // The nearest agreeing record: no sort needed for one.
+    const PhotonNeighbor* best = nullptr;
+    for (const PhotonNeighbor& f : found)
+        if (dot(normals_[f.index], n) > kNormalAgree && (!best || f.dist2 < best->dist2))
+            best = &f;
+    if (!best) return false;
+    const abi::Float3& e = records_.photons()[best->index].power;
     irradiance = Vec3(e.x, e.y, e.z);
     return true;
 }
 
 bool IrradianceRecords::smooth(Vec3 x, Vec3 n, Vec3& irradiance, Vec3 grad[3]) const {
-    const std::vector<PhotonNeighbor>& found = agreeing(x, n, smooth_);
+    const std::vector<PhotonNeighbor>& found = smooth_candidates(x, n);
     // E = sum w_i E_i / sum w_i, w_i = (1 - d_i^2 / h^2)^2:
     // dE/dx = sum dw_i/dx (E_i - E) / sum w_i, dw_i/dx = -4 (1 - d_i^2/h^2) (x - x_i) /
     // h^2.

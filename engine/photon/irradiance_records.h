@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "engine/photon/photon_map.h"
+#include "engine/photon/radius_grid.h"
 
 namespace apm {
 
@@ -39,7 +40,7 @@ class IrradianceRecords {
     bool smooth(Vec3 x, Vec3 n, Vec3& irradiance, Vec3 grad[3]) const;
 
     size_t size() const { return records_.size(); }
-    size_t memory_bytes() const { return records_.memory_bytes(); }
+    size_t memory_bytes() const { return records_.memory_bytes() + grid_.memory_bytes(); }
     // The records as photons: position, the photon's normal, power = irradiance (W/m^2).
     const std::vector<abi::Photon>& records() const { return records_.photons(); }
 
@@ -47,8 +48,14 @@ class IrradianceRecords {
     // The agreeing records near (x, n), nearest first.
     const std::vector<PhotonNeighbor>& agreeing(Vec3 x, Vec3 n,
                                                 const EstimateSettings& search) const;
+    // smooth()'s records: agreeing() with the smooth settings, from the grid.
+    const std::vector<PhotonNeighbor>& smooth_candidates(Vec3 x, Vec3 n) const;
     void build(std::vector<abi::Photon> records, const EstimateSettings& settings);
+    // Records per grid cell above which smooth() searches the kd-tree instead.
+    static constexpr double kGridMaxOccupancy = 512;
     PhotonMap records_;
+    std::vector<Vec3> normals_;  // the records' unit normals, decoded once
+    RadiusGrid grid_;            // the smooth field's fixed-radius search
     EstimateSettings search_, smooth_;
 };
 

@@ -37,19 +37,6 @@ using Tree = nanoflann::KDTreeSingleIndexAdaptor<Metric, PhotonCloud, 3, uint32_
 // photons on the faces of a box, scanline queries).
 constexpr size_t kLeafMaxSize = 16;
 
-inline Vec3 decode_oct_unnormalized(uint32_t code) {
-    abi::Float3 v = abi::Oct_DecodeUnnormalized(code);
-    return {v.x, v.y, v.z};
-}
-
-// dot(normalize(v), n) > 0.5 without the square root: dot > 0 and dot^2 > |v|^2 / 4
-// (n is a unit vector).
-inline bool normal_agrees(uint32_t code, Vec3 n) {
-    Vec3 v = decode_oct_unnormalized(code);
-    float d = dot(v, n);
-    return d > 0.0f && d * d > 0.25f * dot(v, v);
-}
-
 // ---- Result set ----
 // The k nearest photons within the radius cap whose stored normal agrees with the
 // query normal, in nanoflann's result-set style. A max-heap on the squared distance:
@@ -83,7 +70,7 @@ class AgreeingKnnResult {
         // nanoflann only offers points with dist2 < worstDist() as read at the start
         // of the leaf, so a full heap still needs the comparison.
         if (full() && !(dist2 < heap_.front().dist2)) return true;
-        if (index == exclude_ || !normal_agrees(photons_[index].normal_oct, n_))
+        if (index == exclude_ || !photon_normal_agrees(photons_[index].normal_oct, n_))
             return true;
         if (full()) {
             std::pop_heap(heap_.begin(), heap_.end(), farther);
@@ -246,6 +233,9 @@ size_t PhotonMap::memory_bytes() const {
 
 uint32_t encode_oct(Vec3 n) { return abi::Oct_EncodeXyz(n.x, n.y, n.z); }
 
-Vec3 decode_oct(uint32_t code) { return normalize(decode_oct_unnormalized(code)); }
+Vec3 decode_oct(uint32_t code) {
+    const abi::Float3 v = abi::Oct_DecodeUnnormalized(code);
+    return normalize(Vec3(v.x, v.y, v.z));
+}
 
 }  // namespace apm

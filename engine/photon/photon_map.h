@@ -78,4 +78,14 @@ class PhotonMap {
 uint32_t encode_oct(Vec3 n);
 Vec3 decode_oct(uint32_t code);
 
+// Whether a photon's stored normal agrees with the unit normal n: dot(normalize(v), n)
+// > 0.5 without the square root (dot > 0 and dot^2 > |v|^2 / 4). Every search over
+// photons or records uses this one test.
+inline bool photon_normal_agrees(uint32_t code, Vec3 n) {
+    const abi::Float3 c = abi::Oct_DecodeUnnormalized(code);
+    const Vec3 v(c.x, c.y, c.z);
+    const float d = dot(v, n);
+    return d > 0.0f && d * d > 0.25f * dot(v, v);
+}
+
 }  // namespace apm

@@ -93,28 +93,36 @@ std::vector<Vec3> FinalGather::gather(const std::vector<abi::HitRecord>& points,
             launch<abi::GatherHit>(trace_, count, upload(cl_, part), nullptr);
         std::vector<int> misses(count, 0);
         pool.ranges(static_cast<int>(count), [&](int b, int end) {
-            for (int i = b; i < end; ++i) {
-                Vec3 sum(0.0f);
-                const Vec3 origin = vec(points[first + i].position);
-                float inverse_distances = 0;
-                for (size_t k = 0; k < per_point; ++k) {
+            // Ray-major over the chunk: ray k of neighbouring points leaves in the same
+            // stratum and lands near the last one, so that consecutive lookups walk the
+            // same kd-tree nodes. Each point still sums its rays in order k = 0, 1, ...
+            const size_t m = static_cast<size_t>(end - b);
+            std::vector<Vec3> sum(m, Vec3(0.0f));
+            std::vector<float> inverse_distances(m, 0.0f);
+            for (size_t k = 0; k < per_point; ++k)
+                for (size_t j = 0; j < m; ++j) {
+                    const size_t i = static_cast<size_t>(b) + j;
                     const abi::GatherHit& g = hits[i * per_point + k];
                     if (g.material < 0) continue;
-                    inverse_distances +=
-                        1.0f / std::max(length(vec(g.position) - origin), 1e-6f);
-                    // Where no record agrees (a corner, a thin object): the global map.
                     const Vec3 x = vec(g.position), n = vec(g.normal);
+                    inverse_distances[j] +=
+                        1.0f /
+                        std::max(length(x - vec(points[first + i].position)), 1e-6f);
+                    // Where no record agrees (a corner, a thin object): the global map.
                     Vec3 irr;
                     if (!lookup_records() || !records_.lookup(x, n, irr)) {
                         irr = map_.irradiance(x, n, estimate_);
                         if (lookup_records()) ++misses[i];
                     }
-                    sum = sum + vec(g.weight) * vec(materials_[g.material].color0) * irr;
+                    sum[j] =
+                        sum[j] + vec(g.weight) * vec(materials_[g.material].color0) * irr;
                 }
-                e[first + i] = sum / static_cast<float>(per_point);
+            for (size_t j = 0; j < m; ++j) {
+                const size_t i = static_cast<size_t>(b) + j;
+                e[first + i] = sum[j] / static_cast<float>(per_point);
                 if (harmonic_distance)
                     (*harmonic_distance)[first + i] =
-                        harmonic_mean(per_point, inverse_distances);
+                        harmonic_mean(per_point, inverse_distances[j]);
             }
         });
         for (int m : misses) record_misses_ += m;
@@ -138,20 +146,23 @@ std::vector<GatherRecord> FinalGather::records(const std::vector<float>& xy,
         std::vector<abi::HitRecord> prim;
         read_back(cl_, primaries, prim, count);
         pool.ranges(static_cast<int>(count), [&](int b, int end) {
-            for (int i = b; i < end; ++i) {
-                GatherRecord& r = out[first + i];
-                r.valid = prim[i].material >= 0;
-                if (!r.valid) continue;
-                r.material = prim[i].material;
-                r.position = vec(prim[i].position);
-                r.normal = vec(prim[i].normal);
-                Vec3 e(0.0f), dx(0.0f), dy(0.0f);
+            // Ray-major, as in gather(); each record sums its rays in order k.
+            struct Sums {
+                Vec3 e{0.0f}, dx{0.0f}, dy{0.0f};
                 float inverse_distances = 0;  // rays that escape count as infinitely far
-                for (size_t k = 0; k < per_point; ++k) {
+            };
+            const size_t m = static_cast<size_t>(end - b);
+            std::vector<Sums> sums(m);
+            for (size_t k = 0; k < per_point; ++k)
+                for (size_t j = 0; j < m; ++j) {
+                    const size_t i = static_cast<size_t>(b) + j;
+                    if (prim[i].material < 0) continue;
                     const abi::GatherDualHit& g = hits[i * per_point + k];
                     if (g.material < 0) continue;
-                    inverse_distances +=
-                        1.0f / std::max(length(vec(g.position) - r.position), 1e-6f);
+                    Sums& s = sums[j];
+                    s.inverse_distances +=
+                        1.0f /
+                        std::max(length(vec(g.position) - vec(prim[i].position)), 1e-6f);
                     Vec3 irr, grad[3];
                     if (!records_.smooth(vec(g.position), vec(g.normal), irr, grad))
                         continue;
@@ -159,15 +170,23 @@ std::vector<GatherRecord> FinalGather::records(const std::vector<float>& xy,
                     // along the surface.
                     const Vec3 w = vec(g.weight) * vec(materials_[g.material].color0);
                     const Vec3 jx = vec(g.dx_dpx), jy = vec(g.dx_dpy);
-                    e = e + w * irr;
-                    dx = dx + w * (grad[0] * jx.x + grad[1] * jx.y + grad[2] * jx.z);
-                    dy = dy + w * (grad[0] * jy.x + grad[1] * jy.y + grad[2] * jy.z);
+                    s.e = s.e + w * irr;
+                    s.dx = s.dx + w * (grad[0] * jx.x + grad[1] * jx.y + grad[2] * jx.z);
+                    s.dy = s.dy + w * (grad[0] * jy.x + grad[1] * jy.y + grad[2] * jy.z);
                 }
-                const float inv = 1.0f / static_cast<float>(per_point);
-                r.e = e * inv;
-                r.de_dpx = dx * inv;
-                r.de_dpy = dy * inv;
-                r.harmonic_distance = harmonic_mean(per_point, inverse_distances);
+            const float inv = 1.0f / static_cast<float>(per_point);
+            for (size_t j = 0; j < m; ++j) {
+                const size_t i = static_cast<size_t>(b) + j;
+                GatherRecord& r = out[first + i];
+                r.valid = prim[i].material >= 0;
+                if (!r.valid) continue;
+                r.material = prim[i].material;
+                r.position = vec(prim[i].position);
+                r.normal = vec(prim[i].normal);
+                r.e = sums[j].e * inv;
+                r.de_dpx = sums[j].dx * inv;
+                r.de_dpy = sums[j].dy * inv;
+                r.harmonic_distance = harmonic_mean(per_point, sums[j].inverse_distances);
             }
         });
     }

@@ -182,11 +182,14 @@ class FinalGatherIndirect final : public IndirectEstimate {
         }
         if (settings_.cache && !points.empty()) place_world_records(points, pool);
         // What the world records serve; the rest is gathered.
+        const std::vector<char> served = settings_.cache
+                                             ? world_lookup(points, slots, out, pool)
+                                             : std::vector<char>(points.size(), 0);
         std::vector<abi::HitRecord> rest;
         std::vector<size_t> rest_slots;
         int last_pixel = -1;
         for (size_t j = 0; j < points.size(); ++j) {
-            if (settings_.cache && world_.lookup(points[j], out[slots[j]])) {
+            if (served[j]) {
                 ++world_lookups_;
                 continue;
             }
@@ -242,14 +245,30 @@ class FinalGatherIndirect final : public IndirectEstimate {
         }
     }
 
+    // The world records' E at each point, into out[slots[j]]; served[j]: whether any
+    // record serves point j. In parallel: the lookups only read the records.
+    std::vector<char> world_lookup(const std::vector<abi::HitRecord>& points,
+                                   const std::vector<size_t>& slots,
+                                   std::vector<Vec3>& out, HostPool& pool) const {
+        std::vector<char> served(points.size(), 0);
+        pool.ranges(static_cast<int>(points.size()), [&](int b, int end) {
+            for (int j = b; j < end; ++j)
+                served[j] = world_.lookup(points[j], out[slots[j]]) ? 1 : 0;
+        });
+        return served;
+    }
+
     // Ward's lazy placement, batched: new records at a spaced subset of the points no
     // record serves yet, so that the following lookups find them.
     void place_world_records(const std::vector<abi::HitRecord>& points,
                              HostPool& pool) const {
+        std::vector<Vec3> e(points.size());
+        std::vector<size_t> slots(points.size());
+        for (size_t j = 0; j < slots.size(); ++j) slots[j] = j;
+        const std::vector<char> served = world_lookup(points, slots, e, pool);
         std::vector<abi::HitRecord> unserved;
-        Vec3 e;
-        for (const abi::HitRecord& p : points)
-            if (!world_.lookup(p, e)) unserved.push_back(p);
+        for (size_t j = 0; j < points.size(); ++j)
+            if (!served[j]) unserved.push_back(points[j]);
         if (unserved.empty()) return;
         std::vector<abi::HitRecord> sites;
         for (size_t i : spaced_subset(unserved, world_)) sites.push_back(unserved[i]);
