@@ -163,7 +163,26 @@ Vec3 smooth_brute_force(const IrradianceRecords& records, const EstimateSettings
     return Vec3(float(e / w));
 }
 
-TEST(IrradianceRecords, SmoothFieldTakesTheNearestAgreeingRecordsWithinTheRadius) {
+// lookup(), by brute force: of the kCandidates nearest records within 2 h whose normal
+// passes the map's test, the nearest within kNormalAgree.
+float lookup_brute_force(const IrradianceRecords& records, const EstimateSettings& s,
+                         Vec3 x, Vec3 n) {
+    std::vector<std::pair<float, const abi::Photon*>> near;
+    const float r = 2.0f * s.max_radius;
+    for (const abi::Photon& rec : records.records())
+        if (l2(x, rec) < r * r && photon_normal_agrees(rec.normal_oct, n))
+            near.push_back({l2(x, rec), &rec});
+    std::sort(near.begin(), near.end(),
+              [](const auto& a, const auto& b) { return a.first < b.first; });
+    if (near.size() > size_t(IrradianceRecords::kCandidates))
+        near.resize(IrradianceRecords::kCandidates);
+    for (const auto& [d2, rec] : near)
+        if (dot(decode_oct(rec->normal_oct), n) > IrradianceRecords::kNormalAgree)
+            return rec->power.x;
+    return -1;
+}
+
+TEST(IrradianceRecords, SmoothFieldAndLookupTakeTheNearestAgreeingRecords) {
     // Photons of varying power on the corner's floor and wall, dense enough that more
     // than kSmoothCandidates records lie within h (the cap is exercised).
     std::mt19937 rng(11);
@@ -192,6 +211,12 @@ TEST(IrradianceRecords, SmoothFieldTakesTheNearestAgreeingRecordsWithinTheRadius
         Vec3 e, grad[3];
         ASSERT_TRUE(records.smooth(x, n, e, grad)) << q;
         EXPECT_NEAR(e.x, smooth_brute_force(records, s, x, n).x, 2e-6f * e.x) << q;
+        // The lookup at the same point, and a little off the surface (a gather hit's
+        // position is not on the record's plane either).
+        for (const Vec3 at : {x, x + n * (0.5f * s.max_radius)}) {
+            ASSERT_TRUE(records.lookup(at, n, e)) << q;
+            EXPECT_EQ(e.x, lookup_brute_force(records, s, at, n)) << q;
+        }
     }
     EXPECT_GT(capped, 100);  // most queries had more records within h than the cap
 }

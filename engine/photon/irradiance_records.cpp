@@ -16,8 +16,8 @@ void IrradianceRecords::build(std::vector<abi::Photon> records,
     search_.max_radius = 2.0f * settings.max_radius;
     smooth_ = settings;
     smooth_.k = kSmoothCandidates;
-    // The smooth field's search has one radius: the grid's, unless a cell would hold so
-    // many records that the kd-tree is faster.
+    // The smooth field's search has one radius, the grid's (lookups use it too), unless
+    // a cell would hold so many records that the kd-tree is faster.
     grid_ = RadiusGrid(records_.photons(), smooth_.fixed_radius > 0 ? smooth_.fixed_radius
                                                                     : smooth_.max_radius);
     if (grid_.mean_occupancy() > kGridMaxOccupancy) grid_ = RadiusGrid();
@@ -66,7 +66,23 @@ const std::vector<PhotonNeighbor>& IrradianceRecords::agreeing(
 
 bool IrradianceRecords::lookup(Vec3 x, Vec3 n, Vec3& irradiance) const {
     thread_local std::vector<PhotonNeighbor> found;
-    found = records_.gather(x, n, search_);
+    found.clear();
+    const size_t k = static_cast<size_t>(search_.k);
+    // The grid holds the records within h = max_radius, half the lookup's radius: where
+    // k agree within h they are the k nearest, which is what the kd-tree would return.
+    if (!grid_.empty() && !(search_.fixed_radius > 0)) {
+        const std::vector<abi::Photon>& rec = records_.photons();
+        grid_.query(x, [&](uint32_t i, float d2) {
+            if (photon_normal_agrees(rec[i].normal_oct, n)) found.push_back({i, d2});
+        });
+        if (found.size() >= k)
+            std::nth_element(found.begin(), found.begin() + (k - 1), found.end(),
+                             [](const PhotonNeighbor& a, const PhotonNeighbor& b) {
+                                 return a.dist2 < b.dist2;
+                             });
+        found.resize(found.size() >= k ? k : 0);
+    }
+    if (found.empty()) found = records_.gather(x, n, search_);
     // The nearest agreeing record: no sort needed for one.
     const PhotonNeighbor* best = nullptr;
     for (const PhotonNeighbor& f : found)
