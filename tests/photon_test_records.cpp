@@ -112,22 +112,22 @@ TEST(RadiusGrid, QueryFindsExactlyThePointsWithinTheRadius) {
     std::mt19937 rng(5);
     std::uniform_real_distribution<float> u(-1.0f, 1.0f);
     std::vector<abi::Photon> pts;
-    for (int i = 0; i < 4000; ++i)  // a cloud, a dense cluster and a far-away copy
+    for (int i = 0; i < 4000; ++i)  // a cloud, a dense cluster and a plane
         pts.push_back(make_photon(Vec3(u(rng), u(rng), u(rng)), Vec3(0, 1, 0), Vec3(1)));
     for (int i = 0; i < 2000; ++i)
         pts.push_back(
             make_photon(Vec3(0.3f, 0.3f, 0.3f) + Vec3(u(rng), u(rng), u(rng)) * 0.05f,
                         Vec3(0, 1, 0), Vec3(1)));
-    // 2^21 cells of 2r away the keys wrap: those points share cells with the cloud's.
-    const float r = 0.07f, wrap = 2.0f * r * float(1 << 21);
-    for (int i = 0; i < 500; ++i)
-        pts.push_back(make_photon(Vec3(u(rng) + wrap, u(rng), u(rng) - wrap),
-                                  Vec3(0, 1, 0), Vec3(1)));
+    for (int i = 0; i < 2000; ++i)
+        pts.push_back(make_photon(Vec3(u(rng), -1.0f, u(rng)), Vec3(0, 1, 0), Vec3(1)));
+    const float r = 0.07f;
     const RadiusGrid grid(pts, r);
-    for (int q = 0; q < 300; ++q) {
+    ASSERT_FALSE(grid.empty());
+    for (int q = 0; q < 400; ++q) {
         Vec3 x(u(rng), u(rng), u(rng));
-        if (q % 3 == 1) x = Vec3(0.3f, 0.3f, 0.3f) + x * 0.06f;
-        if (q % 3 == 2) x = x + Vec3(wrap, 0, -wrap);
+        if (q % 4 == 1) x = Vec3(0.3f, 0.3f, 0.3f) + x * 0.06f;
+        if (q % 4 == 2) x.y = -1.0f + 0.05f * x.y;  // on and beside the plane
+        if (q % 4 == 3) x = x * 1.05f;  // balls that reach past the grid's bounds
         std::set<uint32_t> expected, found;
         for (uint32_t i = 0; i < pts.size(); ++i)
             if (l2(x, pts[i]) < r * r) expected.insert(i);
@@ -137,6 +137,10 @@ TEST(RadiusGrid, QueryFindsExactlyThePointsWithinTheRadius) {
         });
         EXPECT_EQ(found, expected) << "query " << q;
     }
+    // A radius far below the points' extent would need too many cells: no grid.
+    pts.push_back(make_photon(Vec3(1e6f, 0, 0), Vec3(0, 1, 0), Vec3(1)));
+    EXPECT_TRUE(RadiusGrid(pts, 1e-3f).empty());
+    EXPECT_TRUE(RadiusGrid(pts, 0.0f).empty());
 }
 
 // The smooth field, by brute force: the k nearest records within h whose normal passes

@@ -1,34 +1,51 @@
 #include "engine/photon/radius_grid.h"
 
-#include <algorithm>
-
 namespace apm {
 
-RadiusGrid::RadiusGrid(const std::vector<abi::Photon>& points, float radius)
-    : radius_(radius), inverse_(radius > 0 ? 0.5f / radius : 0.0f) {
-    if (!(radius > 0) || !std::isfinite(radius)) return;
-    std::vector<std::pair<uint64_t, uint32_t>> keyed(points.size());
+RadiusGrid::RadiusGrid(const std::vector<abi::Photon>& points, float radius) {
+    if (points.empty() || !(radius > 0) || !std::isfinite(radius)) return;
+    float lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) lo[a] = hi[a] = (&points[0].position.x)[a];
+    for (const abi::Photon& p : points)
+        for (int a = 0; a < 3; ++a) {
+            const float v = (&p.position.x)[a];
+            if (!std::isfinite(v)) return;
+            lo[a] = std::min(lo[a], v);
+            hi[a] = std::max(hi[a], v);
+        }
+    const double limit = std::max(4.0 * static_cast<double>(points.size()), 1048576.0);
+    double cells = 1;
+    for (int a = 0; a < 3; ++a) {
+        const double n = std::floor((double(hi[a]) - lo[a]) / radius) + 1;
+        cells *= n;
+        if (cells > limit) return;
+        dims_[a] = static_cast<int>(n);
+        origin_[a] = lo[a];
+    }
+    radius_ = radius;
+    inverse_ = 1.0f / radius;
+    // Counting sort by cell (x fastest), points in their given order within a cell.
+    std::vector<uint32_t> of(points.size());
+    start_.assign(static_cast<size_t>(cells) + 1, 0);
     for (size_t i = 0; i < points.size(); ++i) {
         const abi::Float3& p = points[i].position;
-        keyed[i] = {key(cell(p.x), cell(p.y), cell(p.z)), static_cast<uint32_t>(i)};
+        const int c[3] = {std::clamp(cell(p.x, 0), 0, dims_[0] - 1),
+                          std::clamp(cell(p.y, 1), 0, dims_[1] - 1),
+                          std::clamp(cell(p.z, 2), 0, dims_[2] - 1)};
+        of[i] = static_cast<uint32_t>(
+            (static_cast<size_t>(c[2]) * dims_[1] + c[1]) * dims_[0] + c[0]);
+        ++start_[of[i] + 1];
     }
-    std::sort(keyed.begin(), keyed.end());
-    points_.resize(keyed.size());
-    cells_.reserve(keyed.size() / 8 + 1);
-    for (size_t a = 0; a < keyed.size(); ++a) {
-        const abi::Float3& p = points[keyed[a].second].position;
-        points_[a] = {p.x, p.y, p.z, keyed[a].second};
-        auto& range = cells_.try_emplace(keyed[a].first, static_cast<uint32_t>(a), 0u)
-                          .first->second;
-        range.second = static_cast<uint32_t>(a + 1);
+    for (size_t c = 1; c < start_.size(); ++c) {
+        occupied_ += start_[c] > 0;
+        start_[c] += start_[c - 1];
     }
-}
-
-size_t RadiusGrid::memory_bytes() const {
-    // The hash map's nodes: key, range and a next pointer each, plus its bucket array.
-    return points_.capacity() * sizeof(Point) +
-           cells_.size() * (sizeof(uint64_t) + 2 * sizeof(uint32_t) + sizeof(void*)) +
-           cells_.bucket_count() * sizeof(void*);
+    points_.resize(points.size());
+    std::vector<uint32_t> next(start_.begin(), start_.end() - 1);
+    for (size_t i = 0; i < points.size(); ++i) {
+        const abi::Float3& p = points[i].position;
+        points_[next[of[i]]++] = {p.x, p.y, p.z, static_cast<uint32_t>(i)};
+    }
 }
 
 }  // namespace apm

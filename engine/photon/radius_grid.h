@@ -1,15 +1,15 @@
 // A uniform grid for fixed-radius neighbour queries over photon records: the irradiance
 // cache's smooth field asks for every record within one fixed radius h, about 24 at a
-// time, 10^6 times a render. A grid of cell 2h answers that from the 2 x 2 x 2 cells the
-// ball overlaps, with the points of each cell contiguous in memory: 6x faster than the
-// k-nearest kd-tree search on the same points (docs/PERFORMANCE.md).
+// time, 10^6 times a render. A dense grid of cell h with its points sorted by cell
+// answers that from at most 3 x 3 contiguous runs of points (each row of up to 3 cells
+// along x is one run), several times faster than the k-nearest kd-tree search on the
+// same points (docs/PERFORMANCE.md).
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
-#include <unordered_map>
-#include <utility>
 #include <vector>
 
 #include "apm/abi.h"
@@ -20,16 +20,21 @@ namespace apm {
 class RadiusGrid {
   public:
     RadiusGrid() = default;
-    // The grid over `points`' positions, for queries of radius `radius`.
+    // The grid over `points`' positions, for queries of radius `radius`. Empty (every
+    // query finds nothing; use a kd-tree instead) when the radius is not positive and
+    // finite, or the grid would need more than max(4 points, 2^20) cells (a radius far
+    // below the points' extent).
     RadiusGrid(const std::vector<abi::Photon>& points, float radius);
 
     bool empty() const { return points_.empty(); }
     // Points per non-empty cell: where it is large (a radius near the scene's size) a
     // query scans most of the points and a kd-tree is the better search.
     double mean_occupancy() const {
-        return cells_.empty() ? 0.0 : static_cast<double>(points_.size()) / cells_.size();
+        return occupied_ ? static_cast<double>(points_.size()) / occupied_ : 0.0;
     }
-    size_t memory_bytes() const;
+    size_t memory_bytes() const {
+        return points_.capacity() * sizeof(Point) + start_.capacity() * sizeof(uint32_t);
+    }
 
     // Calls f(index, dist2) for every point with dist2 < radius^2 of x, dist2 summed
     // over x, y, z in that order as nanoflann's L2 metric does, so that the squared
@@ -37,27 +42,31 @@ class RadiusGrid {
     template <class F>
     void query(Vec3 x, F&& f) const {
         if (points_.empty()) return;
-        const int64_t lo[3] = {cell(x.x - radius_), cell(x.y - radius_),
-                               cell(x.z - radius_)};
-        const int64_t hi[3] = {cell(x.x + radius_), cell(x.y + radius_),
-                               cell(x.z + radius_)};
+        // The cells of the ball's box, padded so that rounding in x -/+ r cannot lose a
+        // point that the distance test keeps.
+        const float pad = radius_ * (1.0f + 1e-5f);
+        int lo[3], hi[3];
+        for (int a = 0; a < 3; ++a) {
+            lo[a] = std::max(0, cell(x[a] - pad, a));
+            hi[a] = std::min(dims_[a] - 1, cell(x[a] + pad, a));
+            if (lo[a] > hi[a]) return;
+        }
         const float r2 = radius_ * radius_;
-        for (int64_t i = lo[0]; i <= hi[0]; ++i)
-            for (int64_t j = lo[1]; j <= hi[1]; ++j)
-                for (int64_t k = lo[2]; k <= hi[2]; ++k) {
-                    const auto it = cells_.find(key(i, j, k));
-                    if (it == cells_.end()) continue;
-                    for (uint32_t a = it->second.first; a < it->second.second; ++a) {
-                        const Point& p = points_[a];
-                        float d2 = 0, t = x.x - p.x;
-                        d2 += t * t;
-                        t = x.y - p.y;
-                        d2 += t * t;
-                        t = x.z - p.z;
-                        d2 += t * t;
-                        if (d2 < r2) f(p.index, d2);
-                    }
+        for (int k = lo[2]; k <= hi[2]; ++k)
+            for (int j = lo[1]; j <= hi[1]; ++j) {
+                const size_t row = (static_cast<size_t>(k) * dims_[1] + j) * dims_[0];
+                const uint32_t end = start_[row + hi[0] + 1];
+                for (uint32_t a = start_[row + lo[0]]; a < end; ++a) {
+                    const Point& p = points_[a];
+                    float d2 = 0, t = x.x - p.x;
+                    d2 += t * t;
+                    t = x.y - p.y;
+                    d2 += t * t;
+                    t = x.z - p.z;
+                    d2 += t * t;
+                    if (d2 < r2) f(p.index, d2);
                 }
+            }
     }
 
   private:
@@ -65,19 +74,19 @@ class RadiusGrid {
         float x, y, z;
         uint32_t index;  // into the points given to the constructor
     };
-    int64_t cell(float v) const { return static_cast<int64_t>(std::floor(v * inverse_)); }
-    // 21 bits per axis. Cells farther apart than 2^21 cells share a key: they are then
-    // searched together, which costs time but not correctness (distances are tested).
-    static uint64_t key(int64_t i, int64_t j, int64_t k) {
-        constexpr uint64_t mask = (uint64_t{1} << 21) - 1;
-        return (static_cast<uint64_t>(i) & mask) |
-               ((static_cast<uint64_t>(j) & mask) << 21) |
-               ((static_cast<uint64_t>(k) & mask) << 42);
+    // The cell of coordinate v along axis a, unclamped (a query's ball may leave the
+    // grid; the caller clamps).
+    int cell(float v, int a) const {
+        const float c = std::floor((v - origin_[a]) * inverse_);
+        return c < -1.0f ? -1 : (c > float(dims_[a]) ? dims_[a] : static_cast<int>(c));
     }
 
     float radius_ = 0, inverse_ = 0;
-    std::vector<Point> points_;                                          // sorted by cell
-    std::unordered_map<uint64_t, std::pair<uint32_t, uint32_t>> cells_;  // [begin, end)
+    float origin_[3] = {0, 0, 0};
+    int dims_[3] = {0, 0, 0};
+    size_t occupied_ = 0;
+    std::vector<Point> points_;    // sorted by cell, x fastest
+    std::vector<uint32_t> start_;  // per cell, its first point; one past the last cell
 };
 
 }  // namespace apm
