@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <random>
 
 #include "engine/accel/bvh_builder.h"
@@ -46,14 +47,8 @@ std::vector<abi::Prim> random_prims(std::mt19937& rng) {
     return prims;
 }
 
-TEST(Traversal, MatchesEmbreeOnRandomRays) {
-    std::mt19937 rng(7);
-    std::vector<abi::Prim> input = random_prims(rng);
-    FlatBvh bvh = build_bvh(input);
-    ASSERT_LE(bvh.depth, 63);
-    std::vector<abi::Prim> prims = reorder(input, bvh);
-
-    const int n = 100000;
+// Random rays through the box: origin, tmin, direction, tmax (8 floats per ray).
+std::vector<float> random_rays(std::mt19937& rng, int n) {
     std::uniform_real_distribution<float> pos(-1.5f, 1.5f), dir(-1, 1), len(0.1f, 3.0f);
     std::vector<float> rays(8 * n);
     for (int i = 0; i < n; ++i) {
@@ -68,15 +63,26 @@ TEST(Traversal, MatchesEmbreeOnRandomRays) {
         r[4] = d[0] / l, r[5] = d[1] / l, r[6] = d[2] / l;
         r[7] = i % 2 ? INFINITY : len(rng);  // half bounded, like shadow rays
     }
+    return rays;
+}
 
-    ClContext cl;
-    cl::Program program = cl.build(test_kernels::sources(), "trace_rays.cl");
+struct TraceResults {
+    std::vector<float> t;
+    std::vector<int> prim, occluded;
+};
+
+// Runs trace_rays.cl's <prefix>_Closest and <prefix>_Occluded kernels on the rays.
+TraceResults trace(ClContext& cl, const cl::Program& program, const std::string& prefix,
+                   const FlatBvh& bvh, const std::vector<abi::Prim>& prims,
+                   const std::vector<float>& rays) {
+    const int n = static_cast<int>(rays.size() / 8);
     cl::Buffer nodes = upload(cl, bvh.nodes), pbuf = upload(cl, prims),
                rbuf = upload(cl, rays);
     cl::Buffer tbuf(cl.context(), CL_MEM_WRITE_ONLY, n * sizeof(float));
     cl::Buffer ibuf(cl.context(), CL_MEM_WRITE_ONLY, n * sizeof(int));
     cl::Buffer obuf(cl.context(), CL_MEM_WRITE_ONLY, n * sizeof(int));
-    cl::Kernel closest(program, "Trace_Closest"), occluded(program, "Trace_Occluded");
+    cl::Kernel closest(program, (prefix + "_Closest").c_str()),
+        occluded(program, (prefix + "_Occluded").c_str());
     closest.setArg(0, nodes), closest.setArg(1, pbuf), closest.setArg(2, rbuf);
     closest.setArg(3, tbuf), closest.setArg(4, ibuf), closest.setArg(5, n);
     occluded.setArg(0, nodes), occluded.setArg(1, pbuf), occluded.setArg(2, rbuf);
@@ -85,11 +91,27 @@ TEST(Traversal, MatchesEmbreeOnRandomRays) {
                                     cl::NDRange(kLocalSize));
     cl.queue().enqueueNDRangeKernel(occluded, cl::NullRange, global_range(n),
                                     cl::NDRange(kLocalSize));
-    std::vector<float> t;
-    std::vector<int> id, occ;
-    read_back(cl, tbuf, t, n);
-    read_back(cl, ibuf, id, n);
-    read_back(cl, obuf, occ, n);
+    TraceResults r;
+    read_back(cl, tbuf, r.t, n);
+    read_back(cl, ibuf, r.prim, n);
+    read_back(cl, obuf, r.occluded, n);
+    return r;
+}
+
+TEST(Traversal, MatchesEmbreeOnRandomRays) {
+    std::mt19937 rng(7);
+    std::vector<abi::Prim> input = random_prims(rng);
+    FlatBvh bvh = build_bvh(input);
+    ASSERT_LE(bvh.depth, 63);
+    std::vector<abi::Prim> prims = reorder(input, bvh);
+
+    const int n = 100000;
+    std::vector<float> rays = random_rays(rng, n);
+    ClContext cl;
+    cl::Program program = cl.build(test_kernels::sources(), "trace_rays.cl");
+    TraceResults ours = trace(cl, program, "Trace", bvh, prims, rays);
+    const std::vector<float>& t = ours.t;
+    const std::vector<int>&id = ours.prim, &occ = ours.occluded;
 
     EmbreeScene oracle(input);
     RTCIntersectContext ctx;
@@ -133,6 +155,51 @@ TEST(Traversal, MatchesEmbreeOnRandomRays) {
     EXPECT_LE(t_mismatch, n / 20000);
     EXPECT_LE(prim_mismatch, n / 20000);
     EXPECT_LE(occ_mismatch, n / 20000);
+}
+
+// Bvh_Traverse (its own loop: both children tested at the parent, planes picked by the
+// direction's sign) against the generic APM_BVH_WALK skeleton it replaced for plain
+// rays: the same primitive at the same distance, bit for bit, and the same occlusion,
+// on random rays and on rays from primitives' surfaces (origins on boxes' faces).
+TEST(Traversal, SameHitsAsTheGenericWalkBitForBit) {
+    std::mt19937 rng(11);
+    std::vector<abi::Prim> input = random_prims(rng);
+    FlatBvh bvh = build_bvh(input);
+    std::vector<abi::Prim> prims = reorder(input, bvh);
+    std::vector<float> rays = random_rays(rng, 100000);
+    // Also rays leaving points on the primitives (quad corners and edges, spheres'
+    // poles), some along the coordinate axes: the slab test's edge cases.
+    std::uniform_int_distribution<size_t> pick(0, prims.size() - 1);
+    std::uniform_real_distribution<float> dir(-1, 1);
+    for (int i = 0; i < 20000; ++i) {
+        const abi::Prim& p = prims[pick(rng)];
+        float o[3] = {p.p0.x, p.p0.y, p.p0.z};
+        if (p.type == APM_PRIM_SPHERE) o[1] += p.e1.x;
+        float d[3] = {dir(rng), dir(rng), dir(rng)};
+        if (i % 4 == 0) d[i / 4 % 3] = 0.0f;        // parallel to a coordinate plane
+        if (i % 8 == 0) d[(i / 8 + 1) % 3] = 0.0f;  // and along an axis
+        float l = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+        if (l < 1e-3f) continue;
+        float r[8] = {o[0],     o[1],     o[2],     0,
+                      d[0] / l, d[1] / l, d[2] / l, i % 2 ? INFINITY : 1.0f};
+        rays.insert(rays.end(), r, r + 8);
+    }
+    ClContext cl;
+    cl::Program program = cl.build(test_kernels::sources(), "trace_rays.cl");
+    TraceResults ours = trace(cl, program, "Trace", bvh, prims, rays);
+    TraceResults walk = trace(cl, program, "Walk", bvh, prims, rays);
+    int hits = 0, differ = 0, occ_differ = 0;
+    for (size_t i = 0; i < ours.t.size(); ++i) {
+        hits += walk.prim[i] >= 0;
+        differ += ours.prim[i] != walk.prim[i] ||
+                  std::memcmp(&ours.t[i], &walk.t[i], sizeof(float)) != 0;
+        occ_differ += ours.occluded[i] != walk.occluded[i];
+    }
+    std::printf("rays %zu, hits %d, closest hits differing %d, occlusion differing %d\n",
+                ours.t.size(), hits, differ, occ_differ);
+    EXPECT_GT(hits, static_cast<int>(ours.t.size() / 4));
+    EXPECT_EQ(differ, 0);
+    EXPECT_EQ(occ_differ, 0);
 }
 
 TEST(Bvh, EveryPrimitiveInExactlyOneLeafAndBoundsNest) {

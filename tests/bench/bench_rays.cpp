@@ -94,15 +94,17 @@ double embree16(const apm::EmbreeScene& es, const RaySet& rs, int threads) {
     return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
+// prefix "Trace": Bvh_Traverse; "Walk": the same rays through the APM_BVH_WALK skeleton.
 struct OpenClTracer {
     apm::ClContext& cl;
     cl::Kernel closest, occluded;
     cl::Buffer nodes, prims;
-    OpenClTracer(apm::ClContext& c, const apm::CompiledScene& cs)
+    OpenClTracer(apm::ClContext& c, const apm::CompiledScene& cs,
+                 const std::string& prefix)
         : cl(c), nodes(apm::upload(c, cs.bvh.nodes)), prims(apm::upload(c, cs.prims)) {
         cl::Program p = c.build(apm::test_kernels::sources(), "trace_rays.cl");
-        closest = cl::Kernel(p, "Trace_Closest");
-        occluded = cl::Kernel(p, "Trace_Occluded");
+        closest = cl::Kernel(p, (prefix + "_Closest").c_str());
+        occluded = cl::Kernel(p, (prefix + "_Occluded").c_str());
     }
     double run(const RaySet& rs) {
         int n = static_cast<int>(rs.size());
@@ -228,27 +230,42 @@ int main(int argc, char** argv) {
         apm::CompiledScene cs = apm::compile_scene(scene);
         apm::EmbreeScene es(cs.prims);
         apm::ClContext cl;
-        OpenClTracer ocl(cl, cs);
+        OpenClTracer ocl(cl, cs, "Trace"), walk(cl, cs, "Walk");
         std::vector<RaySet> rays = make_rays(cs, es, width, height);
         fmt::print("# {} ({} primitives), {}\n", scene_path, cs.prims.size(),
                    cl.description());
-        fmt::print("# median of {} interleaved runs, Mrays/s; Embree with {} threads\n\n",
-                   reps, threads);
+        fmt::print(
+            "# median of {} interleaved runs, Mrays/s; ratios: median of the runs' own; "
+            "Embree with {} threads\n\n",
+            reps, threads);
         fmt::print(
             "| rays | count | OpenCL | Embree 1 | Embree 16 | OpenCL / Embree 1 | "
-            "OpenCL / Embree 16 |\n|---|---|---|---|---|---|---|\n");
+            "OpenCL / Embree 16 | walk | walk / Embree 1 |\n"
+            "|---|---|---|---|---|---|---|---|---|\n");
         for (const auto& rs : rays) {
             ocl.run(rs);  // warm-up: PoCL generates machine code at the first launch
-            std::vector<double> a, b, c;
+            walk.run(rs);
+            std::vector<double> a, b, c, w;
             for (int r = 0; r < reps; ++r) {
                 a.push_back(ocl.run(rs));
                 b.push_back(embree1(es, rs, threads));
                 c.push_back(embree16(es, rs, threads));
+                w.push_back(walk.run(rs));
+            }
+            // Ratios: the median of each repetition's own ratio, whose three runs follow
+            // one another, so that a slower spell on the shared machine cancels out.
+            std::vector<double> ab, ac, wb;
+            for (int r = 0; r < reps; ++r) {
+                ab.push_back(b[r] / a[r]), ac.push_back(c[r] / a[r]);
+                wb.push_back(b[r] / w[r]);
             }
             double n = static_cast<double>(rs.size()) * 1e-6;
-            double ra = n / median(a), rb = n / median(b), rc = n / median(c);
-            fmt::print("| {} | {} | {:.1f} | {:.1f} | {:.1f} | {:.2f} | {:.2f} |\n",
-                       rs.name, rs.size(), ra, rb, rc, ra / rb, ra / rc);
+            double ra = n / median(a), rb = n / median(b), rc = n / median(c),
+                   rw = n / median(w);
+            fmt::print(
+                "| {} | {} | {:.1f} | {:.1f} | {:.1f} | {:.2f} | {:.2f} | {:.1f} | "
+                "{:.2f} |\n",
+                rs.name, rs.size(), ra, rb, rc, median(ab), median(ac), rw, median(wb));
         }
         if (full_render) {
             std::vector<apm::Override> ov;

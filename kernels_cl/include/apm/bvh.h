@@ -67,45 +67,106 @@ APM_INLINE int Bvh_Descend(__global const BvhNode* n, int node, const int* dir_n
     }
 
 // ---- Plain rays: closest hit, or any hit (shadow rays) ----
-typedef struct RayWalk {
-    const Ray* ray;
-    float3 inv_d;
-    Hit hit;  // the closest so far; hit.t bounds the search
-    bool any_hit;
-} RayWalk;
+// Not an APM_BVH_WALK instance: at an inner node both children's boxes are tested (the
+// slab test of Box_Hit, same arithmetic), a missed child is never pushed or re-read, and
+// the stack keeps each pushed child's entry distance, so that a child lying beyond a hit
+// found meanwhile is dropped without loading it. The visiting order is APM_BVH_WALK's
+// (nearer child along the split axis first), which with the same culling keeps the hits
+// bit for bit, ties included.
 
-APM_INLINE bool RayWalk_Box(__global const BvhNode* n, RayWalk* w) {
-    return Box_Hit(n, w->ray->o, w->inv_d, w->ray->tmin, w->hit.t);
+// Box_Hit's slab test, cheaper and with the same results. Each axis's entry and exit
+// planes are picked by the direction's sign (`neg`: all bits set where inv_d < 0) rather
+// than sorted with fmin/fmax, and the reductions are plain compares, which compile to
+// single min/max instructions where fmin/fmax also handle NaN. Without NaNs the picked
+// planes give fmin/fmax's values exactly (rounding is monotonic). A NaN, 0 * inf, comes
+// from an origin on a plane that the ray moves parallel to; it is resolved as fmin/fmax
+// resolve it. Returns the entry distance too.
+APM_INLINE float Max_DropNaN(float acc, float x) { return x > acc ? x : acc; }
+APM_INLINE float Min_DropNaN(float acc, float x) { return x < acc ? x : acc; }
+
+APM_INLINE bool Box_Enter(__global const BvhNode* node, float3 o, float3 inv_d, int4 neg,
+                          float tmin, float tmax, float* enter_out) {
+    __global const float* f = (__global const float*)node;
+    float4 bmin = vload4(0, f), bmax = vload4(1, f);  // w: offset and count, unused
+    float3 t_near = (select(bmin, bmax, neg).xyz - o) * inv_d;
+    float3 t_far = (select(bmax, bmin, neg).xyz - o) * inv_d;
+    // A NaN takes the other plane's value, as in fmin/fmax; two NaNs drop out below.
+    float3 lo = select(t_near, t_far, isnan(t_near));
+    float3 hi = select(t_far, t_near, isnan(t_far));
+    float enter = Max_DropNaN(Max_DropNaN(Max_DropNaN(tmin, lo.x), lo.y), lo.z);
+    float leave = Min_DropNaN(Min_DropNaN(Min_DropNaN(tmax, hi.x), hi.y), hi.z);
+    *enter_out = enter;
+    return enter <= leave;
 }
 
-APM_INLINE bool RayWalk_Leaf(SceneRef s, __global const BvhNode* n, RayWalk* w) {
-    for (int i = 0; i < n->count; ++i) {
-        int pi = n->offset + i;
+// Tests a leaf's primitives against the closest hit so far; true when `any_hit` and one
+// was found.
+APM_INLINE bool Ray_Leaf(SceneRef s, __global const BvhNode* n, const Ray* ray,
+                         bool any_hit, Hit* hit) {
+    int first = n->offset, end = first + n->count;
+    for (int pi = first; pi < end; ++pi) {
         float t, u, v;
-        if (Prim_Intersect(s.prims + pi, w->ray, w->hit.t, &t, &u, &v)) {
-            w->hit.t = t;
-            w->hit.prim = pi;
-            w->hit.u = u;
-            w->hit.v = v;
-            if (w->any_hit) return true;
+        if (Prim_Intersect(s.prims + pi, ray, hit->t, &t, &u, &v)) {
+            hit->t = t;
+            hit->prim = pi;
+            hit->u = u;
+            hit->v = v;
+            if (any_hit) return true;
         }
     }
     return false;
 }
 
-APM_BVH_WALK(Bvh_WalkRay, RayWalk, RayWalk_Box, RayWalk_Leaf)
-
 // Closest hit in (ray.tmin, ray.tmax); `any_hit` returns at the first one (shadow rays).
 APM_INLINE Hit Bvh_Traverse(SceneRef s, const Ray* ray, bool any_hit) {
-    RayWalk w;
-    w.ray = ray;
-    w.inv_d = 1.0f / ray->d;
-    w.hit.t = ray->tmax;
-    w.hit.prim = -1;
-    w.hit.u = w.hit.v = 0.0f;
-    w.any_hit = any_hit;
-    Bvh_WalkRay(s, ray->d, &w);
-    return w.hit;
+    Hit hit;
+    hit.t = ray->tmax;
+    hit.prim = -1;
+    hit.u = hit.v = 0.0f;
+    const float3 o = ray->o, inv_d = 1.0f / ray->d;
+    const float tmin = ray->tmin;
+    const int dir_neg[3] = {ray->d.x < 0.0f, ray->d.y < 0.0f, ray->d.z < 0.0f};
+    const int4 neg = isless((float4)(inv_d, 0.0f), (float4)(0.0f));
+    int stack[APM_BVH_STACK];
+    float stack_t[APM_BVH_STACK];
+    int sp = 0, node = 0;
+    float enter;
+    if (!Box_Enter(s.nodes, o, inv_d, neg, tmin, hit.t, &enter)) return hit;
+    while (true) {
+        __global const BvhNode* n = s.nodes + node;
+        int count = n->count;
+        if (count > 0) {
+            if (Ray_Leaf(s, n, ray, any_hit, &hit)) return hit;
+        } else {
+            int near = node + 1, far = n->offset;
+            if (dir_neg[-count - 1]) {
+                near = far;
+                far = node + 1;
+            }
+            float t_near, t_far;
+            bool hit_near =
+                Box_Enter(s.nodes + near, o, inv_d, neg, tmin, hit.t, &t_near);
+            bool hit_far = Box_Enter(s.nodes + far, o, inv_d, neg, tmin, hit.t, &t_far);
+            if (hit_near) {
+                if (hit_far) {
+                    stack[sp] = far;
+                    stack_t[sp++] = t_far;
+                }
+                node = near;
+                continue;
+            }
+            if (hit_far) {
+                node = far;
+                continue;
+            }
+        }
+        // Pop the next child whose box the ray enters before the closest hit so far.
+        do {
+            if (sp == 0) return hit;
+            --sp;
+        } while (stack_t[sp] > hit.t);
+        node = stack[sp];
+    }
 }
 
 // ---- A closest hit as shading sees it ----
