@@ -67,32 +67,36 @@ APM_INLINE int Bvh_Descend(__global const BvhNode* n, int node, const int* dir_n
     }
 
 // ---- Plain rays: closest hit, or any hit (shadow rays) ----
-// Not an APM_BVH_WALK instance: at an inner node both children's boxes are tested (the
-// slab test of Box_Hit, same arithmetic), a missed child is never pushed or re-read, and
-// the stack keeps each pushed child's entry distance, so that a child lying beyond a hit
-// found meanwhile is dropped without loading it. The visiting order is APM_BVH_WALK's
-// (nearer child along the split axis first), which with the same culling keeps the hits
-// bit for bit, ties included.
+// Not an APM_BVH_WALK instance (docs/PERFORMANCE.md, "Ray rates"): at an inner node both
+// children's boxes are tested, a missed child is never pushed or re-read, and the stack
+// keeps each pushed child's entry distance, so that a child lying beyond a hit found
+// meanwhile is dropped without loading it. The visiting order is APM_BVH_WALK's (nearer
+// child along the split axis first) and the culling is the same, so the hits are the
+// same bit for bit, ties included (Traversal.SameHitsAsTheGenericWalkBitForBit).
 
 // Box_Hit's slab test, cheaper and with the same results. Each axis's entry and exit
 // planes are picked by the direction's sign (`neg`: all bits set where inv_d < 0) rather
 // than sorted with fmin/fmax, and the reductions are plain compares, which compile to
 // single min/max instructions where fmin/fmax also handle NaN. Without NaNs the picked
-// planes give fmin/fmax's values exactly (rounding is monotonic). A NaN, 0 * inf, comes
-// from an origin on a plane that the ray moves parallel to; it is resolved as fmin/fmax
-// resolve it. Returns the entry distance too.
+// planes give fmin/fmax's values exactly (rounding is monotonic). A NaN, 0 * inf, needs
+// an infinite inv_d (`parallel`: the ray moves parallel to a coordinate plane) and an
+// origin on a box's plane; it is resolved as fmin/fmax resolve it. Returns the entry
+// distance too.
 APM_INLINE float Max_DropNaN(float acc, float x) { return x > acc ? x : acc; }
 APM_INLINE float Min_DropNaN(float acc, float x) { return x < acc ? x : acc; }
 
 APM_INLINE bool Box_Enter(__global const BvhNode* node, float3 o, float3 inv_d, int4 neg,
-                          float tmin, float tmax, float* enter_out) {
+                          bool parallel, float tmin, float tmax, float* enter_out) {
     __global const float* f = (__global const float*)node;
     float4 bmin = vload4(0, f), bmax = vload4(1, f);  // w: offset and count, unused
     float3 t_near = (select(bmin, bmax, neg).xyz - o) * inv_d;
     float3 t_far = (select(bmax, bmin, neg).xyz - o) * inv_d;
-    // A NaN takes the other plane's value, as in fmin/fmax; two NaNs drop out below.
-    float3 lo = select(t_near, t_far, isnan(t_near));
-    float3 hi = select(t_far, t_near, isnan(t_far));
+    float3 lo = t_near, hi = t_far;
+    if (parallel) {
+        // A NaN takes the other plane's value, as in fmin/fmax; two NaNs drop out below.
+        lo = select(t_near, t_far, isnan(t_near));
+        hi = select(t_far, t_near, isnan(t_far));
+    }
     float enter = Max_DropNaN(Max_DropNaN(Max_DropNaN(tmin, lo.x), lo.y), lo.z);
     float leave = Min_DropNaN(Min_DropNaN(Min_DropNaN(tmax, hi.x), hi.y), hi.z);
     *enter_out = enter;
@@ -127,11 +131,12 @@ APM_INLINE Hit Bvh_Traverse(SceneRef s, const Ray* ray, bool any_hit) {
     const float tmin = ray->tmin;
     const int dir_neg[3] = {ray->d.x < 0.0f, ray->d.y < 0.0f, ray->d.z < 0.0f};
     const int4 neg = isless((float4)(inv_d, 0.0f), (float4)(0.0f));
+    const bool parallel = any(isinf(inv_d));
     int stack[APM_BVH_STACK];
     float stack_t[APM_BVH_STACK];
     int sp = 0, node = 0;
     float enter;
-    if (!Box_Enter(s.nodes, o, inv_d, neg, tmin, hit.t, &enter)) return hit;
+    if (!Box_Enter(s.nodes, o, inv_d, neg, parallel, tmin, hit.t, &enter)) return hit;
     while (true) {
         __global const BvhNode* n = s.nodes + node;
         int count = n->count;
@@ -145,8 +150,9 @@ APM_INLINE Hit Bvh_Traverse(SceneRef s, const Ray* ray, bool any_hit) {
             }
             float t_near, t_far;
             bool hit_near =
-                Box_Enter(s.nodes + near, o, inv_d, neg, tmin, hit.t, &t_near);
-            bool hit_far = Box_Enter(s.nodes + far, o, inv_d, neg, tmin, hit.t, &t_far);
+                Box_Enter(s.nodes + near, o, inv_d, neg, parallel, tmin, hit.t, &t_near);
+            bool hit_far =
+                Box_Enter(s.nodes + far, o, inv_d, neg, parallel, tmin, hit.t, &t_far);
             if (hit_near) {
                 if (hit_far) {
                     stack[sp] = far;
