@@ -13,6 +13,8 @@ typedef struct SceneRef {
     __global const Prim* prims;
 } SceneRef;
 
+// The slab test with fmin/fmax (the plain-ray walk of tests/kernels_cl/trace_rays.cl, the
+// baseline); Box_Enter below gives the same results faster.
 APM_INLINE bool Box_Hit(__global const BvhNode* node, float3 o, float3 inv_d, float tmin,
                         float tmax) {
     float3 bmin = vload3(0, node->bmin), bmax = vload3(0, node->bmax);
@@ -24,7 +26,7 @@ APM_INLINE bool Box_Hit(__global const BvhNode* node, float3 o, float3 inv_d, fl
 }
 
 // At an inner node: pushes the far child and returns the child on the ray's near side
-// of the split (visited first). Shared by every traversal (also footprint.h).
+// of the split (visited first). APM_BVH_WALK's step; Bvh_Traverse keeps its order.
 APM_INLINE int Bvh_Descend(__global const BvhNode* n, int node, const int* dir_neg,
                            int* stack, int* sp) {
     int axis = -n->count - 1;
@@ -37,15 +39,15 @@ APM_INLINE int Bvh_Descend(__global const BvhNode* n, int node, const int* dir_n
     return left;
 }
 
-// ---- The one traversal skeleton ----
+// ---- The traversal skeleton ----
 // OpenCL C has no templates: APM_BVH_WALK(Name, State, Box, Leaf) defines
 //   void Name(SceneRef s, float3 dir, State* st)
 // the depth-first walk, nearer child first along dir. At each node it asks
 // `bool Box(__global const BvhNode* n, State* st)` whether to enter it; at an entered
 // leaf it calls `bool Leaf(SceneRef s, __global const BvhNode* n, State* st)` and stops
-// when that returns true. Every traversal (plain rays here, footprints in footprint.h)
-// is one instance with its own always-inline callbacks, so each is compiled as if
-// written out by hand.
+// when that returns true. The footprint traversals (footprint.h) are instances with
+// their own always-inline callbacks, so each is compiled as if written out by hand.
+// Plain rays have their own loop (Bvh_Traverse below), with the same order and culling.
 #define APM_BVH_WALK(Name, State, Box, Leaf)                          \
     APM_INLINE void Name(SceneRef s, float3 dir, State* st) {         \
         int dir_neg[3] = {dir.x < 0.0f, dir.y < 0.0f, dir.z < 0.0f};  \
