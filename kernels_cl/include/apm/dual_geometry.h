@@ -125,13 +125,19 @@ typedef struct DPlanarTerms {
     Dual num, den, pu, du, pv, dv;
 } DPlanarTerms;
 
-APM_INLINE DPlanarTerms DPlanar_Terms(__global const Prim* p, const DRay* ray) {
+// Dual basis of the plane: a1.e1 = a2.e2 = 1, a1.e2 = a2.e1 = 0. Both normalisers are
+// n.(e1 x e2), so one division serves.
+APM_INLINE void Planar_DualBasis(__global const Prim* p, float3* a1, float3* a2) {
     float3 n = F3(p->n), e1 = F3(p->e1), e2 = F3(p->e2);
-    // Dual basis of the plane: a1.e1 = a2.e2 = 1, a1.e2 = a2.e1 = 0. Both normalisers are
-    // n.(e1 x e2), so one division serves.
     float3 c1 = cross(e2, n), c2 = cross(n, e1);
     float inv = 1.0f / dot(e1, c1);
-    float3 a1 = c1 * inv, a2 = c2 * inv;
+    *a1 = c1 * inv;
+    *a2 = c2 * inv;
+}
+
+APM_INLINE DPlanarTerms DPlanar_Terms(__global const Prim* p, const DRay* ray) {
+    float3 n = F3(p->n), a1, a2;
+    Planar_DualBasis(p, &a1, &a2);
     DVec3 po = DVec3_AddF(ray->o, -F3(p->p0));
     DPlanarTerms k;
     k.num = -DVec3_DotF(po, n);

@@ -20,6 +20,31 @@
 // Taylor-predicted hit and the predicted ray's exact one.
 #define APM_FOOTPRINT_PAD 0.05f
 
+// ---- The predicted rays ----
+// Each offset's predicted ray, structure of arrays (lane k: offset k; unused lanes hold
+// the centre's): the predicted origin and the predicted, not normalised, direction. The
+// terms of a planar primitive are linear in the ray, so their predictions (at either
+// order) are these rays' terms: one float8 multiply-add per term and axis, with the
+// primitive's plain data broadcast from memory, where predicting each dual term costs a
+// lane broadcast per partial (docs/PERFORMANCE.md, "Dual-number cost").
+typedef struct PredRays {
+    float8 ox, oy, oz;
+    float8 dx, dy, dz;
+} PredRays;
+
+APM_INLINE PredRays PredRays_Make(const DRay* ray, const Offsets* o) {
+    int8 used = (int8)(0, 1, 2, 3, 4, 5, 6, 7) < (int8)(o->count);
+    float3 oc = DVec3_Value(ray->o), dc = DVec3_Value(ray->d);
+    PredRays r;
+    r.ox = select((float8)(oc.x), Dual_PredictAt(ray->o.x, o), used);
+    r.oy = select((float8)(oc.y), Dual_PredictAt(ray->o.y, o), used);
+    r.oz = select((float8)(oc.z), Dual_PredictAt(ray->o.z, o), used);
+    r.dx = select((float8)(dc.x), Dual_PredictAt(ray->d.x, o), used);
+    r.dy = select((float8)(dc.y), Dual_PredictAt(ray->d.y, o), used);
+    r.dz = select((float8)(dc.z), Dual_PredictAt(ray->d.z, o), used);
+    return r;
+}
+
 // ---- The beam ----
 // Interval bounds of the rays' origins and unit directions, axis by axis. On axes where
 // every direction is negative the problem is mirrored (neg), so that the box test below
@@ -38,14 +63,11 @@ typedef struct Beam {
 
 // The centre ray and the offsets' predicted rays (predicted origin, normalised predicted
 // direction, so that t is a distance for every ray), padded.
-APM_INLINE Beam Beam_Make(const DRay* ray, const Offsets* o) {
+APM_INLINE Beam Beam_Make(const DRay* ray, const Offsets* o, const PredRays* pr) {
     int8 used = (int8)(0, 1, 2, 3, 4, 5, 6, 7) < (int8)(o->count);
-    float3 oc = DVec3_Value(ray->o), dc = DVec3_Value(ray->d);
-    float8 ox = select((float8)(oc.x), Dual_PredictAt(ray->o.x, o), used);
-    float8 oy = select((float8)(oc.y), Dual_PredictAt(ray->o.y, o), used);
-    float8 oz = select((float8)(oc.z), Dual_PredictAt(ray->o.z, o), used);
-    float8 dx = Dual_PredictAt(ray->d.x, o), dy = Dual_PredictAt(ray->d.y, o),
-           dz = Dual_PredictAt(ray->d.z, o);
+    float3 dc = DVec3_Value(ray->d);
+    float8 ox = pr->ox, oy = pr->oy, oz = pr->oz;
+    float8 dx = pr->dx, dy = pr->dy, dz = pr->dz;
     float8 il = rsqrt(fmax(dx * dx + dy * dy + dz * dz, 1e-30f));
     float8 dlen = select((float8)(1.0f), 1.0f / il, used);
     dx = select((float8)(dc.x), dx * il, used);
@@ -100,59 +122,85 @@ APM_INLINE bool Box_HitBeam(__global const BvhNode* node, const Beam* b, float t
 }
 
 // ---- Primitives on a dual ray ----
-// One primitive: returns the centre's distance (INFINITY: no hit beyond tmin) and writes
-// in *t8 the predicted distance at each offset (INFINITY: predicted miss). The terms of
-// dual_geometry.h are predicted per offset and the decision is evaluated exactly from
-// them; dlen is Beam.dlen. far_root: a sphere the ray leaves inward (DRay.from_inside),
-// whose near root is the point left. Only when the centre's distance is below `best`
-// are its t, u, v with derivatives written to *hit (so the any-hit test, best =
-// -INFINITY, computes none).
+// One primitive: returns the centre's distance (INFINITY: no hit beyond tmin, or none
+// below centre_below) and writes in *t8 the predicted distance at each offset (INFINITY:
+// predicted miss, or none below bound's lane). The terms of dual_geometry.h are predicted
+// per offset and the decision is evaluated exactly from them; dlen is Beam.dlen.
+// far_root: a sphere the ray leaves inward (DRay.from_inside), whose near root is the
+// point left. The bounds are what the caller can still use (its closest distances so
+// far; a shadow test's unblocked segments), so that a plane beyond them all costs only
+// its distances. With `dual`, a centre hit gets its t, u, v with derivatives in *hit.
 APM_INLINE float Footprint_Prim(__global const Prim* p, const DRay* ray, const Offsets* o,
-                                float8 dlen, float best, bool far_root, float8* t8,
+                                const PredRays* pr, float8 dlen, float8 bound,
+                                float centre_below, bool dual, bool far_root, float8* t8,
                                 DHit* hit) {
     float tmin = ray->tmin;
-    float tc;
+    float tc = INFINITY;
+    *t8 = (float8)(INFINITY);
+    float3 oc = DVec3_Value(ray->o), dc = DVec3_Value(ray->d);
     if (p->type == APM_PRIM_SPHERE) {
         // The root rule takes the near root only beyond near_min.
         float near_min = far_root ? INFINITY : tmin;
+        // Its terms are products of the ray's duals: predicted from their own
+        // derivatives (predicting them from the predicted rays rounds otherwise, which
+        // changed photon refinement decisions on many_spheres).
         Dual b, c;
         DSphere_Terms(p, ray, &b, &c);
-        float8 b8 = Dual_PredictAt(b, o);
-        float8 d8 = b8 * b8 - Dual_PredictAt(c, o);
+        float8 b8 = Dual_PredictAt(b, o), c8 = Dual_PredictAt(c, o);
+        float8 d8 = b8 * b8 - c8;
         int8 real = d8 >= 0.0f;
-        *t8 = (float8)(INFINITY);
         if (any(real)) {  // a sphere whose box the beam meets often misses all of it
             float8 r8 = Sphere_Root8(b8, d8, near_min);
-            *t8 = select(*t8, r8, real & (r8 > tmin));
+            *t8 = select(*t8, r8, real & (r8 > tmin) & (r8 < bound));
         }
         float disc = b.s0 * b.s0 - c.s0;
         tc = disc >= 0.0f ? Sphere_Root(b.s0, disc, near_min) : -1.0f;
-        tc = tc > tmin ? tc : INFINITY;
-        if (tc < best) {
+        tc = tc > tmin && tc < centre_below ? tc : INFINITY;
+        if (dual && tc < INFINITY) {
             hit->t = DSphere_T(b, Dual_Sqr(b) - c, near_min);
             hit->u = hit->v = Dual_Const(0.0f);
         }
         return tc;
     }
     bool quad = p->type == APM_PRIM_QUAD;
-    DPlanarTerms k = DPlanar_Terms(p, ray);
-    // The predicted den, du, dv are those of the predicted (not unit) direction: tp is
-    // the parameter along it, which (u, v) need; tp * dlen is the distance.
-    float8 den8 = Dual_PredictAt(k.den, o);
-    float8 tp = Dual_PredictAt(k.num, o) / den8;
-    float8 u8 = Dual_PredictAt(k.pu, o) + tp * Dual_PredictAt(k.du, o);
-    float8 v8 = Dual_PredictAt(k.pv, o) + tp * Dual_PredictAt(k.dv, o);
+    float3 n = F3(p->n), p0 = F3(p->p0);
+    // The predicted terms of DPlanar_Terms, from the predicted rays (PredRays). The
+    // predicted den, du, dv are those of the predicted (not unit) direction: tp is the
+    // parameter along it, which (u, v) need; tp * dlen is the distance.
+    float8 px = pr->ox - p0.x, py = pr->oy - p0.y, pz = pr->oz - p0.z;
+    float8 den8 = pr->dx * n.x + pr->dy * n.y + pr->dz * n.z;
+    float8 tp = -(px * n.x + py * n.y + pz * n.z) / den8;
     float8 tt = tp * dlen;
-    int8 ok = Planar_Inside8(u8, v8, quad) & (tt > tmin) &
-              (fabs(den8) >= APM_PLANAR_MIN_COS * dlen);
-    *t8 = select((float8)(INFINITY), tt, ok);
-    tc = INFINITY;
-    if (fabs(k.den.s0) >= APM_PLANAR_MIN_COS) {
-        float t = k.num.s0 / k.den.s0;
-        if (t > tmin && Planar_Inside(k.pu.s0 + t * k.du.s0, k.pv.s0 + t * k.dv.s0, quad))
-            tc = t;
+    int8 ok = (tt > tmin) & (tt < bound) & (fabs(den8) >= APM_PLANAR_MIN_COS * dlen);
+    // The centre: the value lanes of DPlanar_Terms, the same expressions on floats.
+    float3 po = oc + -p0;
+    float den = dc.x * n.x + dc.y * n.y + dc.z * n.z;
+    bool centre = fabs(den) >= APM_PLANAR_MIN_COS;
+    float t = 0.0f;
+    if (centre) {
+        t = -(po.x * n.x + po.y * n.y + po.z * n.z) / den;
+        centre = t > tmin && t < centre_below;
     }
-    if (tc < best) DPlanar_FromTerms(&k, &hit->t, &hit->u, &hit->v);
+    if (!centre && !any(ok)) return tc;  // the plane is beyond every bound
+    float3 a1, a2;
+    Planar_DualBasis(p, &a1, &a2);
+    float8 u8 = (px * a1.x + py * a1.y + pz * a1.z) +
+                tp * (pr->dx * a1.x + pr->dy * a1.y + pr->dz * a1.z);
+    float8 v8 = (px * a2.x + py * a2.y + pz * a2.z) +
+                tp * (pr->dx * a2.x + pr->dy * a2.y + pr->dz * a2.z);
+    *t8 = select(*t8, tt, ok & Planar_Inside8(u8, v8, quad));
+    if (centre) {
+        float pu = po.x * a1.x + po.y * a1.y + po.z * a1.z;
+        float du = dc.x * a1.x + dc.y * a1.y + dc.z * a1.z;
+        float pv = po.x * a2.x + po.y * a2.y + po.z * a2.z;
+        float dv = dc.x * a2.x + dc.y * a2.y + dc.z * a2.z;
+        if (Planar_Inside(pu + t * du, pv + t * dv, quad)) tc = t;
+    }
+    if (dual && tc < INFINITY) {
+        // Its terms with derivatives only for a new closest hit.
+        DPlanarTerms k = DPlanar_Terms(p, ray);
+        DPlanar_FromTerms(&k, &hit->t, &hit->u, &hit->v);
+    }
     return tc;
 }
 
@@ -168,6 +216,7 @@ typedef struct Footprint {
 typedef struct FootprintWalk {
     const DRay* ray;
     const Offsets* o;
+    PredRays pr;
     Beam beam;
     Footprint f;
     float best;  // the centre's closest distance so far
@@ -191,8 +240,8 @@ APM_INLINE bool FootprintWalk_Leaf(SceneRef s, __global const BvhNode* n,
         bool from = pi == ray->from_prim;
         if (from && !(ray->from_inside && p->type == APM_PRIM_SPHERE)) continue;
         float8 t8;
-        float tc =
-            Footprint_Prim(p, ray, w->o, w->beam.dlen, w->best, from, &t8, &w->f.hit);
+        float tc = Footprint_Prim(p, ray, w->o, &w->pr, w->beam.dlen, w->f.t, w->best,
+                                  true, from, &t8, &w->f.hit);
         if (tc < w->best) {
             w->best = tc;
             w->f.hit.prim = pi;
@@ -225,7 +274,8 @@ APM_INLINE Footprint Footprint_Closest(SceneRef s, const DRay* ray, const Offset
     w.f.prim = w.f.object = (int8)(-1);
     w.best = ray->tmax;
     w.cut = ray->tmax;
-    w.beam = Beam_Make(ray, o);
+    w.pr = PredRays_Make(ray, o);
+    w.beam = Beam_Make(ray, o, &w.pr);
     Footprint_Walk(s, DVec3_Value(ray->d), &w);
     if (w.f.hit.prim >= 0) {
         DHit_Finish(&w.f.hit, s.prims, ray);
@@ -246,6 +296,7 @@ typedef struct ShadowFootprint {
 typedef struct ShadowWalk {
     DRay ray;
     const Offsets* o;
+    PredRays pr;
     Beam beam;
     float cut;
     float8 tmax8;  // each offset's segment length (0 in unused lanes)
@@ -263,8 +314,11 @@ APM_INLINE bool ShadowWalk_Leaf(SceneRef s, __global const BvhNode* n, ShadowWal
     DHit unused;
     for (int i = 0; i < n->count; ++i) {
         float8 t8;
-        float tc = Footprint_Prim(s.prims + n->offset + i, &w->ray, w->o, w->beam.dlen,
-                                  -INFINITY, false, &t8, &unused);
+        // Only what can still change: unblocked segments, an unblocked centre.
+        float8 bound = select(w->tmax8, (float8)(-INFINITY), w->blocked);
+        float below = w->r.occluded ? -INFINITY : w->ray.tmax;
+        float tc = Footprint_Prim(s.prims + n->offset + i, &w->ray, w->o, &w->pr,
+                                  w->beam.dlen, bound, below, false, false, &t8, &unused);
         w->r.occluded |= tc < w->ray.tmax;
         w->blocked |= t8 < w->tmax8;
     }
@@ -300,7 +354,8 @@ APM_INLINE ShadowFootprint Footprint_Occluded(SceneRef s, DVec3 from, DVec3 to,
     w.all = Offsets_Mask(o);
     w.blocked = (int8)(0);
     w.cut = fmax(w.ray.tmax, Lanes_Max(w.tmax8)) * (1.0f + APM_FOOTPRINT_PAD);
-    w.beam = Beam_Make(&w.ray, o);
+    w.pr = PredRays_Make(&w.ray, o);
+    w.beam = Beam_Make(&w.ray, o, &w.pr);
     Shadow_Walk(s, DVec3_Value(w.ray.d), &w);
     return w.r;
 }
