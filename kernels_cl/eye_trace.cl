@@ -2,6 +2,10 @@
 // chain (mirror reflection; dielectric reflection and refraction, both followed) and
 // records every diffuse or glossy shading point it reaches. Light seen along the chain
 // is accumulated as emission.
+// The seeds are the pixel position x, y: two dual variables (dual.h, lanes pruned).
+#ifndef PARAM_DUAL_VARS
+#define PARAM_DUAL_VARS 2
+#endif
 #include "apm/bvh.h"
 #include "apm/camera.h"
 #include "apm/footprint.h"

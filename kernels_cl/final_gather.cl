@@ -1,6 +1,10 @@
 // indirect: final_gather (docs/METHOD.md §9): from each shading point, rays_x * rays_y
 // stratified cosine-distributed rays, each followed through mirrors and glass to the
 // diffuse or glossy point it reaches. The host reads the precomputed irradiance there.
+// The seeds are the pixel position x, y: two dual variables (dual.h, lanes pruned).
+#ifndef PARAM_DUAL_VARS
+#define PARAM_DUAL_VARS 2
+#endif
 #include "apm/bvh.h"
 #include "apm/dual_geometry.h"
 #include "apm/material.h"

@@ -60,10 +60,15 @@ int main(int argc, char** argv) {
         const cl::NDRange global = apm::global_range(pixels), local(apm::kLocalSize);
 
         // ---- Programs: the plain kernels come from the order-1 build ----
-        cl::Program p1 = cl.build(apm::test_kernels::sources(), "dual_bench.cl",
-                                  "-DPARAM_DUAL_ORDER=1");
-        cl::Program p2 = cl.build(apm::test_kernels::sources(), "dual_bench.cl",
-                                  "-DPARAM_DUAL_ORDER=2");
+        // The camera's rays seed 2 variables, as in the engine's eye kernels
+        // (PARAM_DUAL_VARS, kernels_cl/include/apm/dual.h); the light's centre 3.
+        auto build = [&](int order, int vars) {
+            return cl.build(
+                apm::test_kernels::sources(), "dual_bench.cl",
+                fmt::format("-DPARAM_DUAL_ORDER={} -DPARAM_DUAL_VARS={}", order, vars));
+        };
+        cl::Program p1 = build(1, 3), p2 = build(2, 3);
+        cl::Program p1_xy = build(1, 2), p2_xy = build(2, 2);
         cl::Buffer out(cl.context(), CL_MEM_WRITE_ONLY, pixels * sizeof(int));
         cl::Buffer points(cl.context(), CL_MEM_READ_WRITE, pixels * 4 * sizeof(float));
 
@@ -90,10 +95,14 @@ int main(int argc, char** argv) {
         // Bench_Primary rewrites the same points each time it runs.
         add("primary", "plain", p1, "Bench_Primary", ds.nodes, ds.prims, ds.camera, out,
             points);
-        add("primary", "order 1", p1, "Bench_FootprintPrimary", ds.nodes, ds.prims,
+        add("primary", "order 1", p1_xy, "Bench_FootprintPrimary", ds.nodes, ds.prims,
             ds.camera, out);
-        add("primary", "order 2", p2, "Bench_FootprintPrimary", ds.nodes, ds.prims,
+        add("primary", "order 2", p2_xy, "Bench_FootprintPrimary", ds.nodes, ds.prims,
             ds.camera, out);
+        add("primary", "order 1, 3 lanes", p1, "Bench_FootprintPrimary", ds.nodes,
+            ds.prims, ds.camera, out);
+        add("primary", "order 2, 3 lanes", p2, "Bench_FootprintPrimary", ds.nodes,
+            ds.prims, ds.camera, out);
         add("shadow", "plain", p1, "Bench_Shadow", ds.nodes, ds.prims, ds.lights, points,
             n_pixels, out);
         add("shadow", "order 1", p1, "Bench_FootprintShadow", ds.nodes, ds.prims,
@@ -102,9 +111,13 @@ int main(int argc, char** argv) {
             ds.lights, points, n_pixels, out);
         add("path", "plain", p1, "Bench_Path", ds.nodes, ds.prims, ds.materials,
             ds.camera, out);
-        add("path", "order 1", p1, "Bench_FootprintPath", ds.nodes, ds.prims,
+        add("path", "order 1", p1_xy, "Bench_FootprintPath", ds.nodes, ds.prims,
             ds.materials, ds.camera, out);
-        add("path", "order 2", p2, "Bench_FootprintPath", ds.nodes, ds.prims,
+        add("path", "order 2", p2_xy, "Bench_FootprintPath", ds.nodes, ds.prims,
+            ds.materials, ds.camera, out);
+        add("path", "order 1, 3 lanes", p1, "Bench_FootprintPath", ds.nodes, ds.prims,
+            ds.materials, ds.camera, out);
+        add("path", "order 2, 3 lanes", p2, "Bench_FootprintPath", ds.nodes, ds.prims,
             ds.materials, ds.camera, out);
 
         // ---- Warm-up: PoCL generates machine code at the first launch ----
@@ -138,7 +151,9 @@ int main(int argc, char** argv) {
             rounds, repeat);
         fmt::print(
             "# primary: camera rays, footprint of the 4 pixel corners; shadow: hit -> "
-            "light centre, footprint of its 8 points; path: the specular chain\n\n");
+            "light centre, footprint of its 8 points; path: the specular chain\n"
+            "# primary and path seed 2 dual variables (pixel x, y) as the eye kernels "
+            "do; '3 lanes': the full 3-variable duals\n\n");
         fmt::print("| rays | traversal | Mrays/s | cost vs plain |\n|---|---|---|---|\n");
         for (const auto& v : variants) {
             // The ratio of each round against that round's plain rate, then the median.

@@ -12,6 +12,14 @@
 // xx, yy, zz, xy, xz, yz. Order 2 uses a float16 of which s10..s15 are padding: never
 // read, and possibly not zero (inf * 0 in a padding lane is harmless).
 //
+// Lanes pruned per stage: a kernel file whose seeds are 2 variables (the camera's pixel
+// x, y) defines PARAM_DUAL_VARS 2 before its includes. Then the predictions skip the
+// third variable, and an order-2 Dual is a float8: s0 value, s1 s2 the gradient, s3 the
+// third partial (kept, zero, so that .s123 stays the gradient), s4 s5 s6 the Hessian
+// entries xx, yy, xy, s7 padding. Every kept lane is computed by the same expression as
+// in the full layout, so the values equal the full duals' (python/tests/
+// test_dual_lanes.py); seed variable 2 (Dual_Var(v, 2), DVec3_Seed) must not be used.
+//
 // Conventions where a function is not differentiable:
 // - Dual_Min / Dual_Max: at a tie the FIRST argument is returned with its derivatives.
 // - Dual_Fabs at 0: the derivatives of +a (the v >= 0 side).
@@ -27,9 +35,20 @@
 #define PARAM_DUAL_ORDER 1
 #endif
 
+#ifndef PARAM_DUAL_VARS
+#define PARAM_DUAL_VARS 3
+#endif
+#if PARAM_DUAL_VARS != 2 && PARAM_DUAL_VARS != 3
+#error "PARAM_DUAL_VARS must be 2 or 3"
+#endif
+#define APM_DUAL_3VARS (PARAM_DUAL_VARS == 3)
+
 #if PARAM_DUAL_ORDER == 1
 typedef float4 Dual;  // 16 bytes: one SSE register
 #define APM_DUAL_HESSIAN 0
+#elif PARAM_DUAL_ORDER == 2 && !APM_DUAL_3VARS
+typedef float8 Dual;  // 32 bytes: one AVX2 register
+#define APM_DUAL_HESSIAN 1
 #elif PARAM_DUAL_ORDER == 2
 typedef float16 Dual;  // 64 bytes: one AVX-512 register (two AVX2 ones)
 #define APM_DUAL_HESSIAN 1
@@ -62,7 +81,10 @@ APM_INLINE float3 Dual_Grad(Dual a) { return a.s123; }
 
 // Hessian entry (i, j); zero at order 1.
 APM_INLINE float Dual_Hess(Dual a, int i, int j) {
-#if APM_DUAL_HESSIAN
+#if APM_DUAL_HESSIAN && !APM_DUAL_3VARS
+    if (i == j) return i == 0 ? a.s4 : (i == 1 ? a.s5 : 0.0f);
+    return i + j == 1 ? a.s6 : 0.0f;
+#elif APM_DUAL_HESSIAN
     if (i == j) return i == 0 ? a.s4 : (i == 1 ? a.s5 : a.s6);
     int k = i + j;  // (0,1) -> 1, (0,2) -> 2, (1,2) -> 3
     return k == 1 ? a.s7 : (k == 2 ? a.s8 : a.s9);
@@ -78,7 +100,13 @@ APM_INLINE void Dual_Store(Dual a, __global float* out) {
     out[1] = a.s1;
     out[2] = a.s2;
     out[3] = a.s3;
-#if APM_DUAL_HESSIAN
+#if APM_DUAL_HESSIAN && !APM_DUAL_3VARS
+    out[4] = a.s4;
+    out[5] = a.s5;
+    out[6] = 0.0f;
+    out[7] = a.s6;
+    out[8] = out[9] = 0.0f;
+#elif APM_DUAL_HESSIAN
     out[4] = a.s4;
     out[5] = a.s5;
     out[6] = a.s6;
@@ -90,7 +118,17 @@ APM_INLINE void Dual_Store(Dual a, __global float* out) {
 #endif
 }
 
-#if APM_DUAL_HESSIAN
+#if APM_DUAL_HESSIAN && !APM_DUAL_3VARS
+// Hessian lanes of g_a g_b^T + g_b g_a^T (xx, yy, xy), zero elsewhere: the second-order
+// term of the product rule (and, with a == b, twice that of the chain rule).
+APM_INLINE Dual Dual_Outer(Dual a, Dual b) {
+    Dual ai = (Dual)(0.0f, 0.0f, 0.0f, 0.0f, a.s1, a.s2, a.s1, 0.0f);
+    Dual aj = (Dual)(0.0f, 0.0f, 0.0f, 0.0f, a.s1, a.s2, a.s2, 0.0f);
+    Dual bi = (Dual)(0.0f, 0.0f, 0.0f, 0.0f, b.s1, b.s2, b.s1, 0.0f);
+    Dual bj = (Dual)(0.0f, 0.0f, 0.0f, 0.0f, b.s1, b.s2, b.s2, 0.0f);
+    return ai * bj + aj * bi;
+}
+#elif APM_DUAL_HESSIAN
 // Hessian lanes of g_a g_b^T + g_b g_a^T, zero elsewhere: the second-order term of the
 // product rule (and, with a == b, twice that of the chain rule).
 APM_INLINE Dual Dual_Outer(Dual a, Dual b) {

@@ -11,7 +11,9 @@
 // offset is a few float8 multiply-adds.
 typedef struct Offsets {
     float8 x, y, z;
-#if APM_DUAL_HESSIAN
+#if APM_DUAL_HESSIAN && !APM_DUAL_3VARS
+    float8 xx, yy, xy;  // as below, without the third variable (dual.h: lanes pruned)
+#elif APM_DUAL_HESSIAN
     // x^2/2, y^2/2, z^2/2, xy, xz, yz: the second-order term d^T H d / 2 as a dot product
     // with the Hessian lanes.
     float8 xx, yy, zz, xy, xz, yz;
@@ -28,10 +30,12 @@ APM_INLINE Offsets Offsets_FromLanes(float8 x, float8 y, float8 z, int count) {
 #if APM_DUAL_HESSIAN
     o.xx = 0.5f * o.x * o.x;
     o.yy = 0.5f * o.y * o.y;
-    o.zz = 0.5f * o.z * o.z;
     o.xy = o.x * o.y;
+#if APM_DUAL_3VARS
+    o.zz = 0.5f * o.z * o.z;
     o.xz = o.x * o.z;
     o.yz = o.y * o.z;
+#endif
 #endif
     o.count = count;
     return o;
@@ -99,7 +103,9 @@ APM_INLINE float Dual_Predict1(Dual a, float3 d) { return a.s0 + dot(a.s123, d);
 // Full order of the build: + d^T H d / 2 at PARAM_DUAL_ORDER=2.
 APM_INLINE float Dual_Predict(Dual a, float3 d) {
     float p = Dual_Predict1(a, d);
-#if APM_DUAL_HESSIAN
+#if APM_DUAL_HESSIAN && !APM_DUAL_3VARS
+    p += 0.5f * (a.s4 * d.x * d.x + a.s5 * d.y * d.y) + a.s6 * d.x * d.y;
+#elif APM_DUAL_HESSIAN
     p += 0.5f * (a.s4 * d.x * d.x + a.s5 * d.y * d.y + a.s6 * d.z * d.z) +
          a.s7 * d.x * d.y + a.s8 * d.x * d.z + a.s9 * d.y * d.z;
 #endif
@@ -109,7 +115,9 @@ APM_INLINE float Dual_Predict(Dual a, float3 d) {
 // The gradient at offset d: grad f + H d at order 2; grad f at order 1.
 APM_INLINE float3 Dual_GradAt(Dual a, float3 d) {
     float3 g = a.s123;
-#if APM_DUAL_HESSIAN
+#if APM_DUAL_HESSIAN && !APM_DUAL_3VARS
+    g += (float3)(a.s4 * d.x + a.s6 * d.y, a.s6 * d.x + a.s5 * d.y, 0.0f);
+#elif APM_DUAL_HESSIAN
     g += (float3)(a.s4 * d.x + a.s7 * d.y + a.s8 * d.z,
                   a.s7 * d.x + a.s5 * d.y + a.s9 * d.z,
                   a.s8 * d.x + a.s9 * d.y + a.s6 * d.z);
@@ -119,11 +127,17 @@ APM_INLINE float3 Dual_GradAt(Dual a, float3 d) {
 
 // The same at every offset (lane k: offset k).
 APM_INLINE float8 Dual_PredictAt1(Dual a, const Offsets* o) {
+#if APM_DUAL_3VARS
     return a.s0 + a.s1 * o->x + a.s2 * o->y + a.s3 * o->z;
+#else
+    return a.s0 + a.s1 * o->x + a.s2 * o->y;
+#endif
 }
 APM_INLINE float8 Dual_PredictAt(Dual a, const Offsets* o) {
     float8 p = Dual_PredictAt1(a, o);
-#if APM_DUAL_HESSIAN
+#if APM_DUAL_HESSIAN && !APM_DUAL_3VARS
+    p += a.s4 * o->xx + a.s5 * o->yy + a.s6 * o->xy;
+#elif APM_DUAL_HESSIAN
     p += a.s4 * o->xx + a.s5 * o->yy + a.s6 * o->zz + a.s7 * o->xy + a.s8 * o->xz +
          a.s9 * o->yz;
 #endif
