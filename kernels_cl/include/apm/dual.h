@@ -17,8 +17,9 @@
 // third variable, and an order-2 Dual is a float8: s0 value, s1 s2 the gradient, s3 the
 // third partial (kept, zero, so that .s123 stays the gradient), s4 s5 s6 the Hessian
 // entries xx, yy, xy, s7 padding. Every kept lane is computed by the same expression as
-// in the full layout, so the values equal the full duals' (python/tests/
-// test_dual_lanes.py); seed variable 2 (Dual_Var(v, 2), DVec3_Seed) must not be used.
+// in the full layout, so the values equal the full duals'
+// (python/tests/test_dual_lanes.py); seed variable 2 (Dual_Var(v, 2), DVec3_Seed) must
+// not be used.
 //
 // Conventions where a function is not differentiable:
 // - Dual_Min / Dual_Max: at a tie the FIRST argument is returned with its derivatives.
