@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <random>
 #include <set>
@@ -137,6 +138,9 @@ TEST(RadiusGrid, QueryFindsExactlyThePointsWithinTheRadius) {
         });
         EXPECT_EQ(found, expected) << "query " << q;
     }
+    // A query at an undefined point finds nothing (and reads no cell).
+    grid.query(Vec3(std::nanf(""), 0.0f, 0.0f),
+               [](uint32_t i, float) { ADD_FAILURE() << "NaN query found " << i; });
     // A radius far below the points' extent would need too many cells: no grid.
     pts.push_back(make_photon(Vec3(1e6f, 0, 0), Vec3(0, 1, 0), Vec3(1)));
     EXPECT_TRUE(RadiusGrid(pts, 1e-3f).empty());

@@ -232,6 +232,31 @@ TEST(SceneMesh, ImporterMessagesAreOneLine) {
     }
 }
 
+TEST(SceneMesh, GlbLengthsMustFitTheFile) {
+    // Assimp allocated a chunk's declared length first: 4 GB for a 525-byte file.
+    auto error = [](const std::string& bytes) {
+        try {
+            apm::import_mesh(bytes, "m.glb", "m.glb", false);
+        } catch (const SceneError& e) {
+            return std::string(e.what());
+        }
+        return std::string("(loaded)");
+    };
+    const std::string glb = apm::test::read_file(kMeshes + "tetra.glb");
+    ASSERT_EQ(glb.substr(0, 4), "glTF");
+    EXPECT_EQ(error(glb), "(loaded)");
+    std::string huge = glb;
+    huge.replace(12, 4, std::string("\xfe\xff\xff\xfb", 4));  // the JSON chunk's length
+    EXPECT_EQ(error(huge),
+              "m.glb: a GLB chunk at byte 12 declares 4227858430 bytes, more "
+              "than the " +
+                  std::to_string(glb.size() - 20) + " after it");
+    EXPECT_EQ(error(glb.substr(0, 100)), "m.glb: the GLB header declares " +
+                                             std::to_string(glb.size()) +
+                                             " bytes, the file has 100");
+    EXPECT_EQ(error("glTF\x02"), "m.glb: a GLB file of 5 bytes, shorter than its header");
+}
+
 TEST(SceneMesh, PlyElementCountsMustFitTheFile) {
     // Assimp allocated every declared vertex first: 11 GB for this header.
     auto error = [](const std::string& bytes) {

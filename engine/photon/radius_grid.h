@@ -77,8 +77,10 @@ class RadiusGrid {
     // The cell of coordinate v along axis a, unclamped (a query's ball may leave the
     // grid; the caller clamps).
     int cell(float v, int a) const {
+        // A NaN (a query at an undefined point) maps below the grid: no cells.
         const float c = std::floor((v - origin_[a]) * inverse_);
-        return c < -1.0f ? -1 : (c > float(dims_[a]) ? dims_[a] : static_cast<int>(c));
+        return !(c >= -1.0f) ? -1
+                             : (c > float(dims_[a]) ? dims_[a] : static_cast<int>(c));
     }
 
     float radius_ = 0, inverse_ = 0;

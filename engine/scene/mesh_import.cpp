@@ -24,6 +24,7 @@
 #include <set>
 #include <string_view>
 
+#include "engine/scene/glb_check.h"
 #include "engine/scene/input_file.h"
 #include "engine/scene/obj_check.h"
 #include "engine/scene/ply_check.h"
@@ -209,6 +210,7 @@ MeshFile import_mesh(const std::string& bytes, const fs::path& path,
     std::vector<ObjVertex> obj_vertices;
     if (format == Format::Obj) obj_vertices = check_obj_text(bytes, origin);
     if (format == Format::Ply) check_ply_header(bytes, origin);
+    if (bytes.compare(0, 4, "glTF") == 0) check_glb_container(bytes, origin);
     fs::path name = path;
     if (path.extension() != extension) name.replace_extension(extension);
 
