@@ -56,6 +56,16 @@ const apm::Vec3 kTetra[4] = {
     {-0.5f, 0, 0.25f}, {1.5f, 0, 0.25f}, {-0.5f, 1.25f, 0.25f}, {-0.5f, 0, 1}};
 const int kTetraFaces[4][3] = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
 
+// The importer's error for `bytes` read as the file `name`, or "(loaded)".
+std::string import_error(const std::string& bytes, const std::string& name) {
+    try {
+        apm::import_mesh(bytes, name, name, false);
+    } catch (const SceneError& e) {
+        return e.what();
+    }
+    return "(loaded)";
+}
+
 }  // namespace
 
 TEST(SceneMesh, EveryFormatGivesTheSameTriangles) {
@@ -234,14 +244,7 @@ TEST(SceneMesh, ImporterMessagesAreOneLine) {
 
 TEST(SceneMesh, GlbLengthsMustFitTheFile) {
     // Assimp allocated a chunk's declared length first: 4 GB for a 525-byte file.
-    auto error = [](const std::string& bytes) {
-        try {
-            apm::import_mesh(bytes, "m.glb", "m.glb", false);
-        } catch (const SceneError& e) {
-            return std::string(e.what());
-        }
-        return std::string("(loaded)");
-    };
+    auto error = [](const std::string& bytes) { return import_error(bytes, "m.glb"); };
     const std::string glb = apm::test::read_file(kMeshes + "tetra.glb");
     ASSERT_EQ(glb.substr(0, 4), "glTF");
     EXPECT_EQ(error(glb), "(loaded)");
@@ -259,14 +262,7 @@ TEST(SceneMesh, GlbLengthsMustFitTheFile) {
 
 TEST(SceneMesh, PlyElementCountsMustFitTheFile) {
     // Assimp allocated every declared vertex first: 11 GB for this header.
-    auto error = [](const std::string& bytes) {
-        try {
-            apm::import_mesh(bytes, "m.ply", "m.ply", false);
-        } catch (const SceneError& e) {
-            return std::string(e.what());
-        }
-        return std::string("(loaded)");
-    };
+    auto error = [](const std::string& bytes) { return import_error(bytes, "m.ply"); };
     EXPECT_EQ(
         error("ply\nformat binary_big_endian 1.0\nelement vertex 1000000000\n"
               "property float x\nend_header\n"),

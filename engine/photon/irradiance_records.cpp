@@ -5,6 +5,12 @@
 
 namespace apm {
 
+namespace {
+bool nearer(const PhotonNeighbor& a, const PhotonNeighbor& b) {
+    return a.dist2 < b.dist2;
+}
+}  // namespace
+
 void IrradianceRecords::build(std::vector<abi::Photon> records,
                               const EstimateSettings& settings) {
     normals_.resize(records.size());
@@ -23,6 +29,19 @@ void IrradianceRecords::build(std::vector<abi::Photon> records,
     if (grid_.mean_occupancy() > kGridMaxOccupancy) grid_ = RadiusGrid();
 }
 
+void IrradianceRecords::grid_agreeing(Vec3 x, Vec3 n, size_t cap,
+                                      std::vector<PhotonNeighbor>& found) const {
+    found.clear();
+    const std::vector<abi::Photon>& rec = records_.photons();
+    grid_.query(x, [&](uint32_t i, float d2) {
+        if (photon_normal_agrees(rec[i].normal_oct, n)) found.push_back({i, d2});
+    });
+    if (found.size() > cap) {
+        std::nth_element(found.begin(), found.begin() + (cap - 1), found.end(), nearer);
+        found.resize(cap);
+    }
+}
+
 const std::vector<PhotonNeighbor>& IrradianceRecords::smooth_candidates(Vec3 x,
                                                                         Vec3 n) const {
     if (grid_.empty()) return agreeing(x, n, smooth_);
@@ -30,19 +49,10 @@ const std::vector<PhotonNeighbor>& IrradianceRecords::smooth_candidates(Vec3 x,
     // radius (all of them with a fixed radius), then those within kNormalAgree, nearest
     // first.
     thread_local std::vector<PhotonNeighbor> found;
-    found.clear();
-    const std::vector<abi::Photon>& rec = records_.photons();
-    grid_.query(x, [&](uint32_t i, float d2) {
-        if (photon_normal_agrees(rec[i].normal_oct, n)) found.push_back({i, d2});
-    });
-    const auto nearer = [](const PhotonNeighbor& a, const PhotonNeighbor& b) {
-        return a.dist2 < b.dist2;
-    };
-    const size_t k = static_cast<size_t>(smooth_.k);
-    if (!(smooth_.fixed_radius > 0) && found.size() > k) {
-        std::nth_element(found.begin(), found.begin() + (k - 1), found.end(), nearer);
-        found.resize(k);
-    }
+    grid_agreeing(
+        x, n,
+        smooth_.fixed_radius > 0 ? found.max_size() : static_cast<size_t>(smooth_.k),
+        found);
     std::erase_if(found, [&](const PhotonNeighbor& f) {
         return !(dot(normals_[f.index], n) > kNormalAgree);
     });
@@ -57,32 +67,18 @@ const std::vector<PhotonNeighbor>& IrradianceRecords::agreeing(
     std::erase_if(found, [&](const PhotonNeighbor& f) {
         return !(dot(normals_[f.index], n) > kNormalAgree);
     });
-    std::sort(found.begin(), found.end(),
-              [](const PhotonNeighbor& a, const PhotonNeighbor& b) {
-                  return a.dist2 < b.dist2;
-              });
+    std::sort(found.begin(), found.end(), nearer);
     return found;
 }
 
 bool IrradianceRecords::lookup(Vec3 x, Vec3 n, Vec3& irradiance) const {
     thread_local std::vector<PhotonNeighbor> found;
-    found.clear();
     const size_t k = static_cast<size_t>(search_.k);
     // The grid holds the records within h = max_radius, half the lookup's radius: where
     // k agree within h they are the k nearest, which is what the kd-tree would return.
-    if (!grid_.empty() && !(search_.fixed_radius > 0)) {
-        const std::vector<abi::Photon>& rec = records_.photons();
-        grid_.query(x, [&](uint32_t i, float d2) {
-            if (photon_normal_agrees(rec[i].normal_oct, n)) found.push_back({i, d2});
-        });
-        if (found.size() >= k)
-            std::nth_element(found.begin(), found.begin() + (k - 1), found.end(),
-                             [](const PhotonNeighbor& a, const PhotonNeighbor& b) {
-                                 return a.dist2 < b.dist2;
-                             });
-        found.resize(found.size() >= k ? k : 0);
-    }
-    if (found.empty()) found = records_.gather(x, n, search_);
+    const bool grid = !grid_.empty() && !(search_.fixed_radius > 0);
+    if (grid) grid_agreeing(x, n, k, found);
+    if (!grid || found.size() < k) found = records_.gather(x, n, search_);
     // The nearest agreeing record: no sort needed for one.
     const PhotonNeighbor* best = nullptr;
     for (const PhotonNeighbor& f : found)

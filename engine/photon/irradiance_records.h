@@ -48,10 +48,14 @@ class IrradianceRecords {
     // The agreeing records near (x, n), nearest first.
     const std::vector<PhotonNeighbor>& agreeing(Vec3 x, Vec3 n,
                                                 const EstimateSettings& search) const;
+    // The agreeing records (the map's normal test) within the grid's radius, at most
+    // the `cap` nearest, in no order.
+    void grid_agreeing(Vec3 x, Vec3 n, size_t cap,
+                       std::vector<PhotonNeighbor>& found) const;
     // smooth()'s records: agreeing() with the smooth settings, from the grid.
     const std::vector<PhotonNeighbor>& smooth_candidates(Vec3 x, Vec3 n) const;
     void build(std::vector<abi::Photon> records, const EstimateSettings& settings);
-    // Records per grid cell above which smooth() searches the kd-tree instead.
+    // Records per grid cell above which smooth() and lookup() search the kd-tree.
     static constexpr double kGridMaxOccupancy = 512;
     PhotonMap records_;
     std::vector<Vec3> normals_;  // the records' unit normals, decoded once

@@ -94,8 +94,8 @@ std::vector<Vec3> FinalGather::gather(const std::vector<abi::HitRecord>& points,
         std::vector<int> misses(count, 0);
         pool.ranges(static_cast<int>(count), [&](int b, int end) {
             // Ray-major over the chunk: ray k of neighbouring points leaves in the same
-            // stratum and lands near the last one, so that consecutive lookups walk the
-            // same kd-tree nodes. Each point still sums its rays in order k = 0, 1, ...
+            // stratum and lands near the last one, so that consecutive lookups read the
+            // same records. Each point still sums its rays in order k = 0, 1, ...
             const size_t m = static_cast<size_t>(end - b);
             std::vector<Vec3> sum(m, Vec3(0.0f));
             std::vector<float> inverse_distances(m, 0.0f);

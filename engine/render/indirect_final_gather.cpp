@@ -182,14 +182,16 @@ class FinalGatherIndirect final : public IndirectEstimate {
         }
         if (settings_.cache && !points.empty()) place_world_records(points, pool);
         // What the world records serve; the rest is gathered.
+        std::vector<Vec3> world_e;
         const std::vector<char> served = settings_.cache
-                                             ? world_lookup(points, slots, out, pool)
+                                             ? world_lookup(points, world_e, pool)
                                              : std::vector<char>(points.size(), 0);
         std::vector<abi::HitRecord> rest;
         std::vector<size_t> rest_slots;
         int last_pixel = -1;
         for (size_t j = 0; j < points.size(); ++j) {
             if (served[j]) {
+                out[slots[j]] = world_e[j];
                 ++world_lookups_;
                 continue;
             }
@@ -245,15 +247,15 @@ class FinalGatherIndirect final : public IndirectEstimate {
         }
     }
 
-    // The world records' E at each point, into out[slots[j]]; served[j]: whether any
-    // record serves point j. In parallel: the lookups only read the records.
+    // The world records' E at each point (e[j]); served[j]: whether any record serves
+    // point j. In parallel: the lookups only read the records.
     std::vector<char> world_lookup(const std::vector<abi::HitRecord>& points,
-                                   const std::vector<size_t>& slots,
-                                   std::vector<Vec3>& out, HostPool& pool) const {
+                                   std::vector<Vec3>& e, HostPool& pool) const {
         std::vector<char> served(points.size(), 0);
+        e.assign(points.size(), Vec3(0.0f));
         pool.ranges(static_cast<int>(points.size()), [&](int b, int end) {
             for (int j = b; j < end; ++j)
-                served[j] = world_.lookup(points[j], out[slots[j]]) ? 1 : 0;
+                served[j] = world_.lookup(points[j], e[j]) ? 1 : 0;
         });
         return served;
     }
@@ -262,10 +264,8 @@ class FinalGatherIndirect final : public IndirectEstimate {
     // record serves yet, so that the following lookups find them.
     void place_world_records(const std::vector<abi::HitRecord>& points,
                              HostPool& pool) const {
-        std::vector<Vec3> e(points.size());
-        std::vector<size_t> slots(points.size());
-        for (size_t j = 0; j < slots.size(); ++j) slots[j] = j;
-        const std::vector<char> served = world_lookup(points, slots, e, pool);
+        std::vector<Vec3> e;
+        const std::vector<char> served = world_lookup(points, e, pool);
         std::vector<abi::HitRecord> unserved;
         for (size_t j = 0; j < points.size(); ++j)
             if (!served[j]) unserved.push_back(points[j]);

@@ -23,6 +23,18 @@ typedef struct RayWalk {
     bool any_hit;
 } RayWalk;
 
+// The slab test with fmin/fmax, as plain rays had it; bvh.h's Box_Enter gives the same
+// results faster.
+APM_INLINE bool Box_Hit(__global const BvhNode* node, float3 o, float3 inv_d, float tmin,
+                        float tmax) {
+    float3 bmin = vload3(0, node->bmin), bmax = vload3(0, node->bmax);
+    float3 t0 = (bmin - o) * inv_d, t1 = (bmax - o) * inv_d;
+    float3 lo = fmin(t0, t1), hi = fmax(t0, t1);
+    float enter = fmax(fmax(lo.x, lo.y), fmax(lo.z, tmin));
+    float leave = fmin(fmin(hi.x, hi.y), fmin(hi.z, tmax));
+    return enter <= leave;
+}
+
 APM_INLINE bool RayWalk_Box(__global const BvhNode* n, RayWalk* w) {
     return Box_Hit(n, w->ray->o, w->inv_d, w->ray->tmin, w->hit.t);
 }

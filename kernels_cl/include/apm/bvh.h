@@ -13,18 +13,6 @@ typedef struct SceneRef {
     __global const Prim* prims;
 } SceneRef;
 
-// The slab test with fmin/fmax (the plain-ray walk of tests/kernels_cl/trace_rays.cl, the
-// baseline); Box_Enter below gives the same results faster.
-APM_INLINE bool Box_Hit(__global const BvhNode* node, float3 o, float3 inv_d, float tmin,
-                        float tmax) {
-    float3 bmin = vload3(0, node->bmin), bmax = vload3(0, node->bmax);
-    float3 t0 = (bmin - o) * inv_d, t1 = (bmax - o) * inv_d;
-    float3 lo = fmin(t0, t1), hi = fmax(t0, t1);
-    float enter = fmax(fmax(lo.x, lo.y), fmax(lo.z, tmin));
-    float leave = fmin(fmin(hi.x, hi.y), fmin(hi.z, tmax));
-    return enter <= leave;
-}
-
 // At an inner node: pushes the far child and returns the child on the ray's near side
 // of the split (visited first). APM_BVH_WALK's step; Bvh_Traverse keeps its order.
 APM_INLINE int Bvh_Descend(__global const BvhNode* n, int node, const int* dir_neg,
@@ -76,14 +64,14 @@ APM_INLINE int Bvh_Descend(__global const BvhNode* n, int node, const int* dir_n
 // child along the split axis first) and the culling is the same, so the hits are the
 // same bit for bit, ties included (Traversal.SameHitsAsTheGenericWalkBitForBit).
 
-// Box_Hit's slab test, cheaper and with the same results. Each axis's entry and exit
-// planes are picked by the direction's sign (`neg`: all bits set where inv_d < 0) rather
-// than sorted with fmin/fmax, and the reductions are plain compares, which compile to
-// single min/max instructions where fmin/fmax also handle NaN. Without NaNs the picked
-// planes give fmin/fmax's values exactly (rounding is monotonic). A NaN, 0 * inf, needs
-// an infinite inv_d (`parallel`: the ray moves parallel to a coordinate plane) and an
-// origin on a box's plane; it is resolved as fmin/fmax resolve it. Returns the entry
-// distance too.
+// The slab test, cheaper than with fmin/fmax and with the same results. Each axis's entry
+// and exit planes are picked by the direction's sign (`neg`: all bits set where inv_d <
+// 0) rather than sorted with fmin/fmax, and the reductions are plain compares, which
+// compile to single min/max instructions where fmin/fmax also handle NaN. Without NaNs
+// the picked planes give fmin/fmax's values exactly (rounding is monotonic). A NaN, 0 *
+// inf, needs an infinite inv_d (`parallel`: the ray moves parallel to a coordinate plane)
+// and an origin on a box's plane; it is resolved as fmin/fmax resolve it. Returns the
+// entry distance too.
 APM_INLINE float Max_DropNaN(float acc, float x) { return x > acc ? x : acc; }
 APM_INLINE float Min_DropNaN(float acc, float x) { return x < acc ? x : acc; }
 
