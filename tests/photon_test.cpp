@@ -397,6 +397,39 @@ TEST(PhotonMap, ConcurrentQueriesMatchSerial) {
     for (size_t i = 0; i < queries.size(); ++i) EXPECT_EQ(par[i], serial[i]) << i;
 }
 
+// The map stores its photons in the kd-tree's leaf order; every index it takes or
+// returns is still the index in the photons as given.
+TEST(PhotonMap, IndicesAreThoseOfThePhotonsAsGiven) {
+    std::mt19937 rng(21);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    std::vector<abi::Photon> ph;
+    for (int i = 0; i < 5000; ++i)
+        ph.push_back(make_photon({u(rng), u(rng), 0.0f}, {0, 0, 1}, Vec3(1.0f + i)));
+    const PhotonMap map(ph);
+    const std::vector<abi::Photon> every7 = map.every(7);
+    ASSERT_EQ(every7.size(), (ph.size() + 6) / 7);
+    for (size_t i = 0; i < every7.size(); ++i)  // power 1 + index tells them apart
+        ASSERT_EQ(every7[i].power.x, ph[7 * i].power.x) << i;
+    // A fixed-radius estimate at photon i leaving photon i out: the brute-force sum
+    // over the others (and leaving it in differs by its own power).
+    EstimateSettings s;
+    s.filter = PhotonFilter::None;
+    s.fixed_radius = 0.05f;
+    for (uint32_t i : {0u, 17u, 2500u, 4999u}) {
+        const Vec3 x(ph[i].position.x, ph[i].position.y, 0.0f);
+        double sum = 0;
+        for (uint32_t j = 0; j < ph.size(); ++j)
+            if (j != i && dist2(x, ph[j]) < s.fixed_radius * s.fixed_radius)
+                sum += ph[j].power.x;
+        const double area = kPi * s.fixed_radius * s.fixed_radius;
+        EXPECT_NEAR(map.irradiance(x, {0, 0, 1}, s, i).x, sum / area, 1e-5 * sum / area)
+            << i;
+        EXPECT_NEAR(map.irradiance(x, {0, 0, 1}, s).x, (sum + ph[i].power.x) / area,
+                    1e-5 * sum / area)
+            << i;
+    }
+}
+
 TEST(PhotonMap, MemoryPerPhotonAtOneMillion) {
     std::mt19937 rng(99);
     std::uniform_real_distribution<float> u(0.0f, 1.0f);
@@ -407,8 +440,9 @@ TEST(PhotonMap, MemoryPerPhotonAtOneMillion) {
     const double per_photon = double(map.memory_bytes()) / map.size();
     std::printf("memory: %zu bytes for %zu photons = %.2f bytes/photon\n",
                 map.memory_bytes(), map.size(), per_photon);
-    // At least the records and the uint32 index array; at most the 48-byte budget.
-    EXPECT_GE(per_photon, double(sizeof(abi::Photon) + sizeof(uint32_t)));
+    // At least the records, the tree's uint32 index array and the stored-to-given
+    // indices; at most the 48-byte budget.
+    EXPECT_GE(per_photon, double(sizeof(abi::Photon) + 2 * sizeof(uint32_t)));
     EXPECT_LE(per_photon, 48.0);
 }
 

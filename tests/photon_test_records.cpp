@@ -45,9 +45,10 @@ TEST(IrradianceRecords, RecordHoldsTheKNearestEstimateAtItsPhoton) {
     PhotonMap map(corner_layout());
     IrradianceRecords records(map, 3, s, serial);
     ASSERT_EQ(records.size(), (map.size() + 2) / 3);  // photons 0, 3, 6, ...
+    const std::vector<abi::Photon> recs = records.records(), every3 = map.every(3);
     for (size_t i = 0; i < records.size(); ++i) {
-        const abi::Photon& r = records.records()[i];
-        const abi::Photon& p = map.photons()[3 * i];
+        const abi::Photon& r = recs[i];
+        const abi::Photon& p = every3[i];
         ASSERT_EQ(r.normal_oct, p.normal_oct);
         Vec3 x(p.position.x, p.position.y, p.position.z);
         Vec3 e = map.irradiance(x, decode_oct(p.normal_oct), s);
@@ -149,10 +150,10 @@ TEST(RadiusGrid, QueryFindsExactlyThePointsWithinTheRadius) {
 
 // The smooth field, by brute force: the k nearest records within h whose normal passes
 // the map's agreement test, then those within kNormalAgree, weighted (1 - d^2/h^2)^2.
-Vec3 smooth_brute_force(const IrradianceRecords& records, const EstimateSettings& s,
-                        Vec3 x, Vec3 n) {
+Vec3 smooth_brute_force(const std::vector<abi::Photon>& records,
+                        const EstimateSettings& s, Vec3 x, Vec3 n) {
     std::vector<std::pair<float, const abi::Photon*>> near;
-    for (const abi::Photon& r : records.records())
+    for (const abi::Photon& r : records)
         if (l2(x, r) < s.max_radius * s.max_radius &&
             photon_normal_agrees(r.normal_oct, n))
             near.push_back({l2(x, r), &r});
@@ -173,11 +174,11 @@ Vec3 smooth_brute_force(const IrradianceRecords& records, const EstimateSettings
 
 // lookup(), by brute force: of the kCandidates nearest records within 2 h whose normal
 // passes the map's test, the nearest within kNormalAgree.
-float lookup_brute_force(const IrradianceRecords& records, const EstimateSettings& s,
-                         Vec3 x, Vec3 n) {
+float lookup_brute_force(const std::vector<abi::Photon>& records,
+                         const EstimateSettings& s, Vec3 x, Vec3 n) {
     std::vector<std::pair<float, const abi::Photon*>> near;
     const float r = 2.0f * s.max_radius;
-    for (const abi::Photon& rec : records.records())
+    for (const abi::Photon& rec : records)
         if (l2(x, rec) < r * r && photon_normal_agrees(rec.normal_oct, n))
             near.push_back({l2(x, rec), &rec});
     std::sort(near.begin(), near.end(),
@@ -205,6 +206,7 @@ TEST(IrradianceRecords, SmoothFieldAndLookupTakeTheNearestAgreeingRecords) {
     const EstimateSettings s{40, 0.08f, PhotonFilter::Cone, 1.1f};
     PhotonMap map(std::move(ph));
     IrradianceRecords records(map, 4, s, serial);
+    const std::vector<abi::Photon> recs = records.records();
     int capped = 0;
     for (int q = 0; q < 200; ++q) {
         const bool on_floor = q % 2;
@@ -212,18 +214,18 @@ TEST(IrradianceRecords, SmoothFieldAndLookupTakeTheNearestAgreeingRecords) {
         const Vec3 x = on_floor ? Vec3(a, 0, b) : Vec3(0, a, b);
         const Vec3 n = on_floor ? Vec3(0, 1, 0) : Vec3(1, 0, 0);
         int within = 0;
-        for (const abi::Photon& r : records.records())
+        for (const abi::Photon& r : recs)
             within += l2(x, r) < s.max_radius * s.max_radius &&
                       photon_normal_agrees(r.normal_oct, n);
         capped += within > IrradianceRecords::kSmoothCandidates;
         Vec3 e, grad[3];
         ASSERT_TRUE(records.smooth(x, n, e, grad)) << q;
-        EXPECT_NEAR(e.x, smooth_brute_force(records, s, x, n).x, 2e-6f * e.x) << q;
+        EXPECT_NEAR(e.x, smooth_brute_force(recs, s, x, n).x, 2e-6f * e.x) << q;
         // The lookup at the same point, and a little off the surface (a gather hit's
         // position is not on the record's plane either).
         for (const Vec3 at : {x, x + n * (0.5f * s.max_radius)}) {
             ASSERT_TRUE(records.lookup(at, n, e)) << q;
-            EXPECT_EQ(e.x, lookup_brute_force(records, s, at, n)) << q;
+            EXPECT_EQ(e.x, lookup_brute_force(recs, s, at, n)) << q;
         }
     }
     EXPECT_GT(capped, 100);  // most queries had more records within h than the cap

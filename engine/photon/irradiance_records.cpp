@@ -13,10 +13,6 @@ bool nearer(const PhotonNeighbor& a, const PhotonNeighbor& b) {
 
 void IrradianceRecords::build(std::vector<abi::Photon> records,
                               const EstimateSettings& settings) {
-    normals_.resize(records.size());
-    for (size_t i = 0; i < records.size(); ++i)
-        normals_[i] = decode_oct(records[i].normal_oct);
-    records_ = PhotonMap(std::move(records));
     search_ = settings;
     search_.k = kCandidates;
     search_.max_radius = 2.0f * settings.max_radius;
@@ -24,22 +20,45 @@ void IrradianceRecords::build(std::vector<abi::Photon> records,
     smooth_.k = kSmoothCandidates;
     // The smooth field's search has one radius, the grid's (lookups use it too), unless
     // a cell would hold so many records that the kd-tree is faster.
-    grid_ = RadiusGrid(records_.photons(), smooth_.fixed_radius > 0 ? smooth_.fixed_radius
-                                                                    : smooth_.max_radius);
+    grid_ = RadiusGrid(
+        records, smooth_.fixed_radius > 0 ? smooth_.fixed_radius : smooth_.max_radius);
     if (grid_.mean_occupancy() > kGridMaxOccupancy) grid_ = RadiusGrid();
+    slots_.resize(records.size());
+    slot_.resize(records.size());
+    for (uint32_t s = 0; s < records.size(); ++s) {
+        const uint32_t i = grid_.empty() ? s : grid_.index(s);
+        const abi::Photon& r = records[i];
+        const abi::Float3 v = abi::Oct_DecodeUnnormalized(r.normal_oct);
+        Slot& slot = slots_[s];
+        slot.v = Vec3(v.x, v.y, v.z);
+        slot.vv = dot(slot.v, slot.v);
+        slot.n = decode_oct(r.normal_oct);
+        slot.position = Vec3(r.position.x, r.position.y, r.position.z);
+        slot.e = Vec3(r.power.x, r.power.y, r.power.z);
+        slot_[i] = s;
+    }
+    records_ = PhotonMap(std::move(records));
 }
+
+std::vector<abi::Photon> IrradianceRecords::records() const { return records_.every(1); }
 
 void IrradianceRecords::grid_agreeing(Vec3 x, Vec3 n, size_t cap,
                                       std::vector<PhotonNeighbor>& found) const {
     found.clear();
-    const std::vector<abi::Photon>& rec = records_.photons();
-    grid_.query(x, [&](uint32_t i, float d2) {
-        if (photon_normal_agrees(rec[i].normal_oct, n)) found.push_back({i, d2});
+    grid_.query_slots(x, [&](uint32_t s, float d2) {
+        const Slot& r = slots_[s];
+        if (photon_normal_agrees(r.v, r.vv, n)) found.push_back({s, d2});
     });
     if (found.size() > cap) {
         std::nth_element(found.begin(), found.begin() + (cap - 1), found.end(), nearer);
         found.resize(cap);
     }
+}
+
+void IrradianceRecords::tree_gather(Vec3 x, Vec3 n, const EstimateSettings& search,
+                                    std::vector<PhotonNeighbor>& found) const {
+    found = records_.gather(x, n, search);
+    for (PhotonNeighbor& f : found) f.index = slot_[f.index];
 }
 
 const std::vector<PhotonNeighbor>& IrradianceRecords::smooth_candidates(Vec3 x,
@@ -54,7 +73,7 @@ const std::vector<PhotonNeighbor>& IrradianceRecords::smooth_candidates(Vec3 x,
         smooth_.fixed_radius > 0 ? found.max_size() : static_cast<size_t>(smooth_.k),
         found);
     std::erase_if(found, [&](const PhotonNeighbor& f) {
-        return !(dot(normals_[f.index], n) > kNormalAgree);
+        return !(dot(slots_[f.index].n, n) > kNormalAgree);
     });
     std::sort(found.begin(), found.end(), nearer);
     return found;
@@ -63,9 +82,9 @@ const std::vector<PhotonNeighbor>& IrradianceRecords::smooth_candidates(Vec3 x,
 const std::vector<PhotonNeighbor>& IrradianceRecords::agreeing(
     Vec3 x, Vec3 n, const EstimateSettings& search) const {
     thread_local std::vector<PhotonNeighbor> found;
-    found = records_.gather(x, n, search);
+    tree_gather(x, n, search, found);
     std::erase_if(found, [&](const PhotonNeighbor& f) {
-        return !(dot(normals_[f.index], n) > kNormalAgree);
+        return !(dot(slots_[f.index].n, n) > kNormalAgree);
     });
     std::sort(found.begin(), found.end(), nearer);
     return found;
@@ -78,15 +97,14 @@ bool IrradianceRecords::lookup(Vec3 x, Vec3 n, Vec3& irradiance) const {
     // k agree within h they are the k nearest, which is what the kd-tree would return.
     const bool grid = !grid_.empty() && !(search_.fixed_radius > 0);
     if (grid) grid_agreeing(x, n, k, found);
-    if (!grid || found.size() < k) found = records_.gather(x, n, search_);
+    if (!grid || found.size() < k) tree_gather(x, n, search_, found);
     // The nearest agreeing record: no sort needed for one.
     const PhotonNeighbor* best = nullptr;
     for (const PhotonNeighbor& f : found)
-        if (dot(normals_[f.index], n) > kNormalAgree && (!best || f.dist2 < best->dist2))
+        if (dot(slots_[f.index].n, n) > kNormalAgree && (!best || f.dist2 < best->dist2))
             best = &f;
     if (!best) return false;
-    const abi::Float3& e = records_.photons()[best->index].power;
-    irradiance = Vec3(e.x, e.y, e.z);
+    irradiance = slots_[best->index].e;
     return true;
 }
 
@@ -96,24 +114,21 @@ bool IrradianceRecords::smooth(Vec3 x, Vec3 n, Vec3& irradiance, Vec3 grad[3]) c
     // dE/dx = sum dw_i/dx (E_i - E) / sum w_i, dw_i/dx = -4 (1 - d_i^2/h^2) (x - x_i) /
     // h^2.
     const float inv_h2 = 1.0f / (smooth_.max_radius * smooth_.max_radius);
-    const std::vector<abi::Photon>& rec = records_.photons();
     float wsum = 0;
     Vec3 esum(0.0f);
     for (const PhotonNeighbor& f : found) {
         const float u = std::max(0.0f, 1.0f - f.dist2 * inv_h2);
-        const abi::Float3& e = rec[f.index].power;
         wsum += u * u;
-        esum = esum + Vec3(e.x, e.y, e.z) * (u * u);
+        esum = esum + slots_[f.index].e * (u * u);
     }
     if (!(wsum > 0.0f)) return false;
     irradiance = esum / wsum;
     grad[0] = grad[1] = grad[2] = Vec3(0.0f);
     for (const PhotonNeighbor& f : found) {
-        const abi::Photon& r = rec[f.index];
+        const Slot& r = slots_[f.index];
         const float u = std::max(0.0f, 1.0f - f.dist2 * inv_h2);
-        const Vec3 d = x - Vec3(r.position.x, r.position.y, r.position.z);
-        const Vec3 de = (Vec3(r.power.x, r.power.y, r.power.z) - irradiance) *
-                        (-4.0f * u * inv_h2 / wsum);
+        const Vec3 d = x - r.position;
+        const Vec3 de = (r.e - irradiance) * (-4.0f * u * inv_h2 / wsum);
         grad[0] = grad[0] + de * d.x;
         grad[1] = grad[1] + de * d.y;
         grad[2] = grad[2] + de * d.z;

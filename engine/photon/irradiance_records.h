@@ -40,16 +40,30 @@ class IrradianceRecords {
     bool smooth(Vec3 x, Vec3 n, Vec3& irradiance, Vec3 grad[3]) const;
 
     size_t size() const { return records_.size(); }
-    size_t memory_bytes() const { return records_.memory_bytes() + grid_.memory_bytes(); }
+    size_t memory_bytes() const {
+        return records_.memory_bytes() + grid_.memory_bytes() +
+               slots_.capacity() * sizeof(Slot) + slot_.capacity() * sizeof(uint32_t);
+    }
     // The records as photons: position, the photon's normal, power = irradiance (W/m^2).
-    const std::vector<abi::Photon>& records() const { return records_.photons(); }
+    std::vector<abi::Photon> records() const;
 
   private:
-    // The agreeing records near (x, n), nearest first.
+    // A record as the searches read it, decoded once and stored in the grid's cell
+    // order (a slot), so that a query reads its cells' records contiguously.
+    struct Slot {
+        Vec3 v;    // the stored normal, decoded but not normalised (the map's test)
+        float vv;  // dot(v, v)
+        Vec3 n;    // the unit normal (kNormalAgree)
+        Vec3 position, e;
+    };
+    // The agreeing records near (x, n) from the kd-tree, as slots, nearest first.
     const std::vector<PhotonNeighbor>& agreeing(Vec3 x, Vec3 n,
                                                 const EstimateSettings& search) const;
+    // The kd-tree's records near (x, n) as slots, in its order.
+    void tree_gather(Vec3 x, Vec3 n, const EstimateSettings& search,
+                     std::vector<PhotonNeighbor>& found) const;
     // The agreeing records (the map's normal test) within the grid's radius, at most
-    // the `cap` nearest, in no order.
+    // the `cap` nearest, as slots, in no order.
     void grid_agreeing(Vec3 x, Vec3 n, size_t cap,
                        std::vector<PhotonNeighbor>& found) const;
     // smooth()'s records: agreeing() with the smooth settings, from the grid.
@@ -58,21 +72,21 @@ class IrradianceRecords {
     // Records per grid cell above which smooth() and lookup() search the kd-tree.
     static constexpr double kGridMaxOccupancy = 512;
     PhotonMap records_;
-    std::vector<Vec3> normals_;  // the records' unit normals, decoded once
-    RadiusGrid grid_;            // the smooth field's fixed-radius search
+    RadiusGrid grid_;             // the smooth field's fixed-radius search
+    std::vector<Slot> slots_;     // the records in the grid's order (else the map's)
+    std::vector<uint32_t> slot_;  // per record index, its slot
     EstimateSettings search_, smooth_;
 };
 
 template <class Ranges>
 IrradianceRecords::IrradianceRecords(const PhotonMap& map, int stride,
                                      const EstimateSettings& settings, Ranges&& ranges) {
-    const std::vector<abi::Photon>& photons = map.photons();
     const size_t step = static_cast<size_t>(stride);
-    std::vector<abi::Photon> records((photons.size() + step - 1) / step);
+    std::vector<abi::Photon> records = map.every(step);
     ranges(static_cast<int>(records.size()), [&](int b, int e) {
         for (int i = b; i < e; ++i) {
             const size_t at = static_cast<size_t>(i) * step;
-            abi::Photon r = photons[at];
+            abi::Photon r = records[static_cast<size_t>(i)];
             const abi::Float3& x = r.position;
             // A fixed-radius estimate (a progressive pass) leaves out the photon the
             // record sits on: counted, it adds its own flux over the disc, a bias that

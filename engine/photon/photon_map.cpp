@@ -48,11 +48,13 @@ class AgreeingKnnResult {
     using DistanceType = float;
     using IndexType = uint32_t;
 
-    AgreeingKnnResult(size_t k, float radius2, const abi::Photon* photons, Vec3 n,
-                      uint32_t exclude, std::vector<PhotonNeighbor>& heap)
+    AgreeingKnnResult(size_t k, float radius2, const abi::Photon* photons,
+                      const uint32_t* input, Vec3 n, uint32_t exclude,
+                      std::vector<PhotonNeighbor>& heap)
         : k_(k),
           radius2_(radius2),
           photons_(photons),
+          input_(input),
           n_(n),
           exclude_(exclude),
           heap_(heap) {
@@ -70,7 +72,8 @@ class AgreeingKnnResult {
         // nanoflann only offers points with dist2 < worstDist() as read at the start
         // of the leaf, so a full heap still needs the comparison.
         if (full() && !(dist2 < heap_.front().dist2)) return true;
-        if (index == exclude_ || !photon_normal_agrees(photons_[index].normal_oct, n_))
+        if ((exclude_ != kNoPhoton && input_[index] == exclude_) ||
+            !photon_normal_agrees(photons_[index].normal_oct, n_))
             return true;
         if (full()) {
             std::pop_heap(heap_.begin(), heap_.end(), farther);
@@ -91,7 +94,8 @@ class AgreeingKnnResult {
 
     size_t k_;
     float radius2_;
-    const abi::Photon* photons_;
+    const abi::Photon* photons_;  // stored order (the tree's leaves)
+    const uint32_t* input_;       // per stored photon, its index as given
     Vec3 n_;
     uint32_t exclude_;
     std::vector<PhotonNeighbor>& heap_;
@@ -100,7 +104,8 @@ class AgreeingKnnResult {
 }  // namespace
 
 struct PhotonMap::Impl {
-    std::vector<abi::Photon> photons;
+    std::vector<abi::Photon> photons;  // in the tree's leaf order
+    std::vector<uint32_t> input;       // per stored photon, its index as given
     PhotonCloud cloud;
     std::unique_ptr<Tree> tree;
     size_t tree_bytes = 0;  // index array + node pool, measured after the build
@@ -114,6 +119,18 @@ struct PhotonMap::Impl {
         // The constructor builds the tree (nanoflann 1.4.3).
         tree = std::make_unique<Tree>(
             3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(kLeafMaxSize));
+        // The photons stored in the order the tree's leaves index them, as Jensen's
+        // balanced tree stores them, and the index array made the identity: a search
+        // reads each leaf's photons from one run of memory instead of from anywhere in
+        // the map. The tree visits the same nodes and offers the same distances in the
+        // same order, so every estimate is unchanged bit for bit.
+        std::vector<abi::Photon> ordered(photons.size());
+        input.assign(tree->vAcc.begin(), tree->vAcc.end());
+        for (uint32_t i = 0; i < input.size(); ++i) {
+            ordered[i] = photons[input[i]];
+            tree->vAcc[i] = i;
+        }
+        photons = std::move(ordered);
         tree_bytes = tree->usedMemory(*tree);
     }
 
@@ -129,7 +146,8 @@ struct PhotonMap::Impl {
         // Without a cap the heap never fills, so worstDist() stays the radius.
         const size_t k =
             fixed ? std::numeric_limits<size_t>::max() : static_cast<size_t>(s.k);
-        AgreeingKnnResult result(k, radius2, photons.data(), n, exclude, heap);
+        AgreeingKnnResult result(k, radius2, photons.data(), input.data(), n, exclude,
+                                 heap);
         const float query[3] = {x.x, x.y, x.z};
         tree->findNeighbors(result, query, nanoflann::SearchParams());
         return true;
@@ -146,7 +164,9 @@ PhotonMap& PhotonMap::operator=(PhotonMap&&) noexcept = default;
 std::vector<PhotonNeighbor> PhotonMap::gather(Vec3 x, Vec3 n,
                                               const EstimateSettings& settings) const {
     std::vector<PhotonNeighbor> found;
-    if (impl_) impl_->search(x, n, settings, found);
+    if (!impl_) return found;
+    impl_->search(x, n, settings, found);
+    for (PhotonNeighbor& f : found) f.index = impl_->input[f.index];
     return found;
 }
 
@@ -195,14 +215,14 @@ float PhotonMap::mean_knn_radius(const EstimateSettings& settings, size_t sample
     if (!impl_ || impl_->photons.empty() || samples == 0) return 0.0f;
     EstimateSettings knn = settings;
     knn.fixed_radius = 0;
-    const std::vector<abi::Photon>& ph = impl_->photons;
-    const size_t step = std::max<size_t>(1, ph.size() / samples);
     std::vector<PhotonNeighbor> found;
     double sum = 0;
     size_t count = 0;
-    for (size_t i = 0; i < ph.size(); i += step, ++count) {
-        const abi::Float3& p = ph[i].position;
-        impl_->search(Vec3(p.x, p.y, p.z), decode_oct(ph[i].normal_oct), knn, found);
+    for (const abi::Photon& photon :
+         every(std::max<size_t>(1, impl_->photons.size() / samples))) {
+        ++count;
+        const abi::Float3& p = photon.position;
+        impl_->search(Vec3(p.x, p.y, p.z), decode_oct(photon.normal_oct), knn, found);
         sum += found.size() == static_cast<size_t>(knn.k) ? std::sqrt(found.front().dist2)
                                                           : knn.max_radius;
     }
@@ -219,14 +239,20 @@ EstimateSettings PhotonMap::resolve(EstimateSettings settings) const {
 
 size_t PhotonMap::size() const { return impl_ ? impl_->photons.size() : 0; }
 
-const std::vector<abi::Photon>& PhotonMap::photons() const {
-    static const std::vector<abi::Photon> empty;
-    return impl_ ? impl_->photons : empty;
+std::vector<abi::Photon> PhotonMap::every(size_t step) const {
+    const size_t n = size();
+    std::vector<abi::Photon> out(step ? (n + step - 1) / step : 0);
+    for (size_t i = 0; i < n && !out.empty(); ++i) {
+        const uint32_t given = impl_->input[i];
+        if (given % step == 0) out[given / step] = impl_->photons[i];
+    }
+    return out;
 }
 
 size_t PhotonMap::memory_bytes() const {
     if (!impl_) return 0;
-    return impl_->photons.capacity() * sizeof(abi::Photon) + impl_->tree_bytes;
+    return impl_->photons.capacity() * sizeof(abi::Photon) +
+           impl_->input.capacity() * sizeof(uint32_t) + impl_->tree_bytes;
 }
 
 // ---- Octahedral normal encoding (apm/shared_math.h, as the kernels encode it) ----

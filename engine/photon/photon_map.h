@@ -24,8 +24,8 @@ struct EstimateSettings {
 };
 inline constexpr float kAutoRadius = -1.0f;
 
-// One photon an estimate uses: its index into PhotonMap::photons() and its squared
-// distance from the query point.
+// One photon an estimate uses: its index in the photons given to the PhotonMap and its
+// squared distance from the query point.
 struct PhotonNeighbor {
     uint32_t index;
     float dist2;
@@ -56,7 +56,7 @@ class PhotonMap {
                                        const EstimateSettings& settings) const;
 
     // The mean distance to the k-th nearest agreeing photon (capped at max_radius), over
-    // up to `samples` stored photons taken evenly through the map: a progressive
+    // up to `samples` photons taken evenly through the order given: a progressive
     // render's first radius. 0 for an empty map.
     float mean_knn_radius(const EstimateSettings& settings, size_t samples = 4096) const;
     // `settings` with a kAutoRadius fixed radius replaced by mean_knn_radius (the cap
@@ -64,8 +64,12 @@ class PhotonMap {
     EstimateSettings resolve(EstimateSettings settings) const;
 
     size_t size() const;
-    const std::vector<abi::Photon>& photons() const;
-    // Bytes held: photon records plus the kd-tree's index and nodes.
+    // The photons given at indices 0, step, 2 step, ..., in that order (they are
+    // stored in the kd-tree's leaf order, so that a search reads each leaf from one run
+    // of memory).
+    std::vector<abi::Photon> every(size_t step) const;
+    // Bytes held: photon records, the stored-to-given index map, and the kd-tree's index
+    // and nodes.
     size_t memory_bytes() const;
 
   private:
@@ -81,11 +85,16 @@ Vec3 decode_oct(uint32_t code);
 // Whether a photon's stored normal agrees with the unit normal n: dot(normalize(v), n)
 // > 0.5 without the square root (dot > 0 and dot^2 > |v|^2 / 4). Every search over
 // photons or records uses this one test.
+// The test on the decoded, unnormalised v and its squared length vv = dot(v, v), for
+// searches that decode once.
+inline bool photon_normal_agrees(Vec3 v, float vv, Vec3 n) {
+    const float d = dot(v, n);
+    return d > 0.0f && d * d > 0.25f * vv;
+}
 inline bool photon_normal_agrees(uint32_t code, Vec3 n) {
     const abi::Float3 c = abi::Oct_DecodeUnnormalized(code);
     const Vec3 v(c.x, c.y, c.z);
-    const float d = dot(v, n);
-    return d > 0.0f && d * d > 0.25f * dot(v, v);
+    return photon_normal_agrees(v, dot(v, v), n);
 }
 
 }  // namespace apm

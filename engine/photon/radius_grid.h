@@ -36,11 +36,13 @@ class RadiusGrid {
         return points_.capacity() * sizeof(Point) + start_.capacity() * sizeof(uint32_t);
     }
 
-    // Calls f(index, dist2) for every point with dist2 < radius^2 of x, dist2 summed
+    // Calls f(slot, dist2) for every point with dist2 < radius^2 of x, dist2 summed
     // over x, y, z in that order as nanoflann's L2 metric does, so that the squared
-    // distances equal the kd-tree's bit for bit. No particular order.
+    // distances equal the kd-tree's bit for bit. A slot is the point's place in the
+    // grid's cell order (index(slot) gives the constructor's index): data a caller
+    // keeps in that order is read contiguously. No particular order.
     template <class F>
-    void query(Vec3 x, F&& f) const {
+    void query_slots(Vec3 x, F&& f) const {
         if (points_.empty()) return;
         // The cells of the ball's box, padded so that rounding in x -/+ r cannot lose a
         // point that the distance test keeps.
@@ -64,10 +66,18 @@ class RadiusGrid {
                     d2 += t * t;
                     t = x.z - p.z;
                     d2 += t * t;
-                    if (d2 < r2) f(p.index, d2);
+                    if (d2 < r2) f(a, d2);
                 }
             }
     }
+    // As query_slots, with the constructor's index instead of the slot.
+    template <class F>
+    void query(Vec3 x, F&& f) const {
+        query_slots(x, [&](uint32_t slot, float d2) { f(points_[slot].index, d2); });
+    }
+    size_t size() const { return points_.size(); }
+    // The constructor's index of the point in `slot`.
+    uint32_t index(uint32_t slot) const { return points_[slot].index; }
 
   private:
     struct Point {
