@@ -6,9 +6,10 @@
 namespace apm {
 
 namespace {
-bool nearer(const PhotonNeighbor& a, const PhotonNeighbor& b) {
+// A function object, not a function pointer, so that the sorts inline the comparison.
+constexpr auto nearer = [](const PhotonNeighbor& a, const PhotonNeighbor& b) {
     return a.dist2 < b.dist2;
-}
+};
 }  // namespace
 
 void IrradianceRecords::build(std::vector<abi::Photon> records,
@@ -44,11 +45,20 @@ std::vector<abi::Photon> IrradianceRecords::records() const { return records_.ev
 
 void IrradianceRecords::grid_agreeing(Vec3 x, Vec3 n, size_t cap,
                                       std::vector<PhotonNeighbor>& found) const {
-    found.clear();
-    grid_.query_slots(x, [&](uint32_t s, float d2) {
-        const Slot& r = slots_[s];
-        if (photon_normal_agrees(r.v, r.vv, n)) found.push_back({s, d2});
+    // Every point of a row is written and kept or overwritten by the next: no branch on
+    // the distance and normal tests, which pass about a third of the time.
+    const float r2 = grid_.radius2();
+    size_t count = 0;
+    grid_.rows(x, [&](uint32_t begin, uint32_t end) {
+        if (found.size() < count + (end - begin)) found.resize(count + (end - begin));
+        for (uint32_t s = begin; s < end; ++s) {
+            const float d2 = grid_.dist2(x, s);
+            const Slot& r = slots_[s];
+            found[count] = {s, d2};
+            count += (d2 < r2) & photon_normal_agrees(r.v, r.vv, n);
+        }
     });
+    found.resize(count);
     if (found.size() > cap) {
         std::nth_element(found.begin(), found.begin() + (cap - 1), found.end(), nearer);
         found.resize(cap);

@@ -88,9 +88,10 @@ class AgreeingKnnResult {
     float worstDist() const { return full() ? heap_.front().dist2 : radius2_; }
 
   private:
-    static bool farther(const PhotonNeighbor& a, const PhotonNeighbor& b) {
+    // A function object, not a function pointer, so that the heap inlines it.
+    static constexpr auto farther = [](const PhotonNeighbor& a, const PhotonNeighbor& b) {
         return a.dist2 < b.dist2;  // max-heap: the farthest on top
-    }
+    };
 
     size_t k_;
     float radius2_;

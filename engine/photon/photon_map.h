@@ -89,7 +89,7 @@ Vec3 decode_oct(uint32_t code);
 // searches that decode once.
 inline bool photon_normal_agrees(Vec3 v, float vv, Vec3 n) {
     const float d = dot(v, n);
-    return d > 0.0f && d * d > 0.25f * vv;
+    return (d > 0.0f) & (d * d > 0.25f * vv);  // no branch: searches test many
 }
 inline bool photon_normal_agrees(uint32_t code, Vec3 n) {
     const abi::Float3 c = abi::Oct_DecodeUnnormalized(code);

@@ -43,6 +43,18 @@ class RadiusGrid {
     // keeps in that order is read contiguously. No particular order.
     template <class F>
     void query_slots(Vec3 x, F&& f) const {
+        const float r2 = radius2();
+        rows(x, [&](uint32_t begin, uint32_t end) {
+            for (uint32_t a = begin; a < end; ++a) {
+                const float d2 = dist2(x, a);
+                if (d2 < r2) f(a, d2);
+            }
+        });
+    }
+    // The runs of slots [begin, end) a query at x tests: f(begin, end) per row of cells
+    // the ball's box touches (for callers that test them without a branch per point).
+    template <class F>
+    void rows(Vec3 x, F&& f) const {
         if (points_.empty()) return;
         // The cells of the ball's box, padded so that rounding in x -/+ r cannot lose a
         // point that the distance test keeps.
@@ -53,23 +65,26 @@ class RadiusGrid {
             hi[a] = std::min(dims_[a] - 1, cell(x[a] + pad, a));
             if (lo[a] > hi[a]) return;
         }
-        const float r2 = radius_ * radius_;
         for (int k = lo[2]; k <= hi[2]; ++k)
             for (int j = lo[1]; j <= hi[1]; ++j) {
                 const size_t row = (static_cast<size_t>(k) * dims_[1] + j) * dims_[0];
-                const uint32_t end = start_[row + hi[0] + 1];
-                for (uint32_t a = start_[row + lo[0]]; a < end; ++a) {
-                    const Point& p = points_[a];
-                    float d2 = 0, t = x.x - p.x;
-                    d2 += t * t;
-                    t = x.y - p.y;
-                    d2 += t * t;
-                    t = x.z - p.z;
-                    d2 += t * t;
-                    if (d2 < r2) f(a, d2);
-                }
+                const uint32_t begin = start_[row + lo[0]], end = start_[row + hi[0] + 1];
+                if (begin < end) f(begin, end);
             }
     }
+    // The squared distance from x to the point in `slot`, summed over x, y, z in that
+    // order (nanoflann's L2 metric), and the radius squared it is compared with.
+    float dist2(Vec3 x, uint32_t slot) const {
+        const Point& p = points_[slot];
+        float d2 = 0, t = x.x - p.x;
+        d2 += t * t;
+        t = x.y - p.y;
+        d2 += t * t;
+        t = x.z - p.z;
+        d2 += t * t;
+        return d2;
+    }
+    float radius2() const { return radius_ * radius_; }
     // As query_slots, with the constructor's index instead of the slot.
     template <class F>
     void query(Vec3 x, F&& f) const {
