@@ -82,9 +82,13 @@ template <class Ranges>
 IrradianceRecords::IrradianceRecords(const PhotonMap& map, int stride,
                                      const EstimateSettings& settings, Ranges&& ranges) {
     const size_t step = static_cast<size_t>(stride);
-    std::vector<abi::Photon> records = map.every(step);
+    // The estimates in the map's stored order (neighbours one after another, so that
+    // consecutive searches read the same nodes); each is independent of the order.
+    std::vector<uint32_t> order;
+    std::vector<abi::Photon> records = map.every(step, &order);
     ranges(static_cast<int>(records.size()), [&](int b, int e) {
-        for (int i = b; i < e; ++i) {
+        for (int o = b; o < e; ++o) {
+            const uint32_t i = order[static_cast<size_t>(o)];
             const size_t at = static_cast<size_t>(i) * step;
             abi::Photon r = records[static_cast<size_t>(i)];
             const abi::Float3& x = r.position;

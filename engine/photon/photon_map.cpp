@@ -240,12 +240,16 @@ EstimateSettings PhotonMap::resolve(EstimateSettings settings) const {
 
 size_t PhotonMap::size() const { return impl_ ? impl_->photons.size() : 0; }
 
-std::vector<abi::Photon> PhotonMap::every(size_t step) const {
+std::vector<abi::Photon> PhotonMap::every(size_t step,
+                                          std::vector<uint32_t>* order) const {
     const size_t n = size();
     std::vector<abi::Photon> out(step ? (n + step - 1) / step : 0);
+    if (order) order->clear();
     for (size_t i = 0; i < n && !out.empty(); ++i) {
         const uint32_t given = impl_->input[i];
-        if (given % step == 0) out[given / step] = impl_->photons[i];
+        if (given % step != 0) continue;
+        out[given / step] = impl_->photons[i];
+        if (order) order->push_back(given / step);
     }
     return out;
 }

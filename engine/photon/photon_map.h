@@ -66,8 +66,10 @@ class PhotonMap {
     size_t size() const;
     // The photons given at indices 0, step, 2 step, ..., in that order (they are
     // stored in the kd-tree's leaf order, so that a search reads each leaf from one run
-    // of memory).
-    std::vector<abi::Photon> every(size_t step) const;
+    // of memory). `order`: their positions in the result, in the stored order (queries
+    // at them in that order walk the tree coherently).
+    std::vector<abi::Photon> every(size_t step,
+                                   std::vector<uint32_t>* order = nullptr) const;
     // Bytes held: photon records, the stored-to-given index map, and the kd-tree's index
     // and nodes.
     size_t memory_bytes() const;
