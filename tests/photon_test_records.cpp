@@ -203,11 +203,19 @@ TEST(IrradianceRecords, SmoothFieldAndLookupTakeTheNearestAgreeingRecords) {
                          ? make_photon(Vec3(a, 0, b), Vec3(0, 1, 0), Vec3(p * 1e-4f))
                          : make_photon(Vec3(0, a, b), Vec3(1, 0, 0), Vec3(p * 3e-4f)));
     }
+    // And three times as many on the floor with a normal 40 degrees off: they pass the
+    // map's test (dot > 0.5) but not kNormalAgree, so that a lookup's nearest agreeing
+    // record often lies beyond the kCandidates nearest, or is not among them at all.
+    const Vec3 tilted(std::sin(0.698f), std::cos(0.698f), 0.0f);
+    for (int i = 0; i < 90000; ++i) {
+        const float a = u(rng), b = u(rng);
+        ph.push_back(make_photon(Vec3(a, 0, b), tilted, Vec3((2.0f + a) * 1e-4f)));
+    }
     const EstimateSettings s{40, 0.08f, PhotonFilter::Cone, 1.1f};
     PhotonMap map(std::move(ph));
     IrradianceRecords records(map, 4, s, serial);
     const std::vector<abi::Photon> recs = records.records();
-    int capped = 0;
+    int capped = 0, few_within_h = 0, misses = 0;
     for (int q = 0; q < 200; ++q) {
         const bool on_floor = q % 2;
         const float a = u(rng), b = u(rng);
@@ -221,14 +229,25 @@ TEST(IrradianceRecords, SmoothFieldAndLookupTakeTheNearestAgreeingRecords) {
         Vec3 e, grad[3];
         ASSERT_TRUE(records.smooth(x, n, e, grad)) << q;
         EXPECT_NEAR(e.x, smooth_brute_force(recs, s, x, n).x, 2e-6f * e.x) << q;
-        // The lookup at the same point, and a little off the surface (a gather hit's
-        // position is not on the record's plane either).
-        for (const Vec3 at : {x, x + n * (0.5f * s.max_radius)}) {
-            ASSERT_TRUE(records.lookup(at, n, e)) << q;
-            EXPECT_EQ(e.x, lookup_brute_force(recs, s, at, n)) << q;
+        // The lookup at the same point, and off the surface (a gather hit's position is
+        // not on the record's plane either): at 0.98 h fewer than kCandidates records
+        // lie within h, at 1.2 h none.
+        for (const Vec3 at :
+             {x, x + n * (0.5f * s.max_radius), x + n * (0.98f * s.max_radius),
+              x + n * (1.2f * s.max_radius)}) {
+            const bool hit = records.lookup(at, n, e);
+            EXPECT_EQ(hit ? e.x : -1.0f, lookup_brute_force(recs, s, at, n)) << q;
+            misses += !hit;
+            int near = 0;
+            for (const abi::Photon& r : recs)
+                near += l2(at, r) < s.max_radius * s.max_radius &&
+                        photon_normal_agrees(r.normal_oct, n);
+            few_within_h += near > 0 && near < IrradianceRecords::kCandidates;
         }
     }
-    EXPECT_GT(capped, 100);  // most queries had more records within h than the cap
+    EXPECT_GT(capped, 100);       // most queries had more records within h than the cap
+    EXPECT_GT(few_within_h, 50);  // and lookups with fewer than kCandidates within h
+    EXPECT_GT(misses, 10);        // and none within kNormalAgree among the nearest
 }
 
 }  // namespace

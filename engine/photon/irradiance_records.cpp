@@ -103,16 +103,53 @@ const std::vector<PhotonNeighbor>& IrradianceRecords::agreeing(
 bool IrradianceRecords::lookup(Vec3 x, Vec3 n, Vec3& irradiance) const {
     thread_local std::vector<PhotonNeighbor> found;
     const size_t k = static_cast<size_t>(search_.k);
-    // The grid holds the records within h = max_radius, half the lookup's radius: where
-    // k agree within h they are the k nearest, which is what the kd-tree would return.
-    const bool grid = !grid_.empty() && !(search_.fixed_radius > 0);
-    if (grid) grid_agreeing(x, n, k, found);
-    if (!grid || found.size() < k) tree_gather(x, n, search_, found);
-    // The nearest agreeing record: no sort needed for one.
+    // The nearest record within kNormalAgree in `found`, the first of equals (as the
+    // search's order gives them), and whether another ties with it.
+    const auto nearest_agreeing = [&](bool& tie) {
+        const PhotonNeighbor* best = nullptr;
+        tie = false;
+        for (const PhotonNeighbor& f : found)
+            if (dot(slots_[f.index].n, n) > kNormalAgree) {
+                if (!best || f.dist2 < best->dist2) {
+                    best = &f;
+                    tie = false;
+                } else if (f.dist2 == best->dist2) {
+                    tie = true;
+                }
+            }
+        return best;
+    };
+    bool tie = false;
     const PhotonNeighbor* best = nullptr;
-    for (const PhotonNeighbor& f : found)
-        if (dot(slots_[f.index].n, n) > kNormalAgree && (!best || f.dist2 < best->dist2))
-            best = &f;
+    if (!grid_.empty() && !(search_.fixed_radius > 0)) {
+        // The grid holds the agreeing records within h = max_radius, half the lookup's
+        // radius. The answer is the nearest within kNormalAgree among the k nearest
+        // agreeing: where that record b is unique and at most k lie as near as it, it is
+        // among them, whether k lie within h or not (fewer than k within h: the k
+        // nearest within 2 h hold them all, and every record beyond h is farther than
+        // b). Else the k nearest are taken as the kd-tree takes them.
+        grid_agreeing(x, n, found.max_size(), found);
+        best = nearest_agreeing(tie);
+        if (best && !tie) {
+            size_t as_near = 0;
+            for (const PhotonNeighbor& f : found) as_near += f.dist2 <= best->dist2;
+            if (as_near <= k) {
+                irradiance = slots_[best->index].e;
+                return true;
+            }
+        }
+        if (found.size() >= k) {
+            if (!best) return false;  // none within kNormalAgree among the k nearest
+            std::nth_element(found.begin(), found.begin() + (k - 1), found.end(), nearer);
+            found.resize(k);
+            best = nearest_agreeing(tie);
+            if (!best) return false;
+            irradiance = slots_[best->index].e;
+            return true;
+        }
+    }
+    tree_gather(x, n, search_, found);
+    best = nearest_agreeing(tie);
     if (!best) return false;
     irradiance = slots_[best->index].e;
     return true;
