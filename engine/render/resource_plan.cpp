@@ -28,9 +28,10 @@ constexpr double kStoredPerGlobalPath = 2.5, kStoredPerCausticPath = 1.0;
 constexpr double kRaysPerGlobalPath = 2.8, kRaysPerCausticPath = 2.0;
 constexpr double kPredictionRaysPerPath = 1.0;
 // Of the global photons, those with a diffuse bounce behind them (the indirect map),
-// and nanoflann's index array and node pool per photon (photons.map_bytes).
+// and the bytes per photon of a map beside its record: nanoflann's index array and node
+// pool, and the stored-to-given index (photons.map_bytes).
 constexpr double kIndirectShare = 0.6;
-constexpr double kTreeBytesPerPhoton = 11;
+constexpr double kTreeBytesPerPhoton = 15;
 // Adaptive refinement: the share of coarse cells queued at level 0 (global 0.01-0.2,
 // caustic 0.3-1.7). Edges are curves in the emission domain, so a refined cell has
 // about `split` of its split^2 children refined again.
