@@ -46,7 +46,7 @@ std::vector<abi::Photon> IrradianceRecords::records() const { return records_.ev
 void IrradianceRecords::grid_agreeing(Vec3 x, Vec3 n, size_t cap,
                                       std::vector<PhotonNeighbor>& found) const {
     // Every point of a row is written and kept or overwritten by the next: no branch on
-    // the distance and normal tests, which pass about a third of the time.
+    // the distance and normal tests, whose outcome a branch predictor cannot guess.
     const float r2 = grid_.radius2();
     size_t count = 0;
     grid_.rows(x, [&](uint32_t begin, uint32_t end) {
