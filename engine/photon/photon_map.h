@@ -85,10 +85,9 @@ uint32_t encode_oct(Vec3 n);
 Vec3 decode_oct(uint32_t code);
 
 // Whether a photon's stored normal agrees with the unit normal n: dot(normalize(v), n)
-// > 0.5 without the square root (dot > 0 and dot^2 > |v|^2 / 4). Every search over
-// photons or records uses this one test.
-// The test on the decoded, unnormalised v and its squared length vv = dot(v, v), for
-// searches that decode once.
+// > 0.5 without the square root (dot > 0 and dot^2 > |v|^2 / 4), v the decoded,
+// unnormalised normal and vv = dot(v, v) (searches that decode once pass them). Every
+// search over photons or records uses this one test.
 inline bool photon_normal_agrees(Vec3 v, float vv, Vec3 n) {
     const float d = dot(v, n);
     return (d > 0.0f) & (d * d > 0.25f * vv);  // no branch: searches test many

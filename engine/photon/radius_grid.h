@@ -36,23 +36,10 @@ class RadiusGrid {
         return points_.capacity() * sizeof(Point) + start_.capacity() * sizeof(uint32_t);
     }
 
-    // Calls f(slot, dist2) for every point with dist2 < radius^2 of x, dist2 summed
-    // over x, y, z in that order as nanoflann's L2 metric does, so that the squared
-    // distances equal the kd-tree's bit for bit. A slot is the point's place in the
-    // grid's cell order (index(slot) gives the constructor's index): data a caller
-    // keeps in that order is read contiguously. No particular order.
-    template <class F>
-    void query_slots(Vec3 x, F&& f) const {
-        const float r2 = radius2();
-        rows(x, [&](uint32_t begin, uint32_t end) {
-            for (uint32_t a = begin; a < end; ++a) {
-                const float d2 = dist2(x, a);
-                if (d2 < r2) f(a, d2);
-            }
-        });
-    }
     // The runs of slots [begin, end) a query at x tests: f(begin, end) per row of cells
-    // the ball's box touches (for callers that test them without a branch per point).
+    // the ball's box touches. A slot is a point's place in the grid's cell order
+    // (index(slot) gives the constructor's index): data a caller keeps in that order is
+    // read contiguously, and tested without a branch per point.
     template <class F>
     void rows(Vec3 x, F&& f) const {
         if (points_.empty()) return;
@@ -73,7 +60,8 @@ class RadiusGrid {
             }
     }
     // The squared distance from x to the point in `slot`, summed over x, y, z in that
-    // order (nanoflann's L2 metric), and the radius squared it is compared with.
+    // order as nanoflann's L2 metric sums it, so that it equals the kd-tree's bit for
+    // bit; and the radius squared it is compared with.
     float dist2(Vec3 x, uint32_t slot) const {
         const Point& p = points_[slot];
         float d2 = 0, t = x.x - p.x;
@@ -85,12 +73,19 @@ class RadiusGrid {
         return d2;
     }
     float radius2() const { return radius_ * radius_; }
-    // As query_slots, with the constructor's index instead of the slot.
+    // Calls f(index, dist2) for every point with dist2 < radius^2 of x, with the
+    // constructor's index, in no particular order (what rows() and dist2() give a
+    // caller that keeps its data in the grid's order).
     template <class F>
     void query(Vec3 x, F&& f) const {
-        query_slots(x, [&](uint32_t slot, float d2) { f(points_[slot].index, d2); });
+        const float r2 = radius2();
+        rows(x, [&](uint32_t begin, uint32_t end) {
+            for (uint32_t slot = begin; slot < end; ++slot) {
+                const float d2 = dist2(x, slot);
+                if (d2 < r2) f(points_[slot].index, d2);
+            }
+        });
     }
-    size_t size() const { return points_.size(); }
     // The constructor's index of the point in `slot`.
     uint32_t index(uint32_t slot) const { return points_[slot].index; }
 
