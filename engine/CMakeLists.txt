@@ -33,9 +33,26 @@ apm_module(photon)
 target_include_directories(apm_photon PUBLIC ${NANOFLANN_INCLUDE_DIR})
 target_link_libraries(apm_photon PUBLIC apm_scene apm_cl Threads::Threads PRIVATE fmt::fmt)
 
+# OpenImageIO in a shared object of its own, which the output module loads when an image
+# is written or read (engine/output/image_io.h): no command waits for its libraries
+# otherwise. Installed beside the Python module and in lib/apm-engine/ beside bin/.
+add_library(apm_image_io MODULE image_io/oiio_plugin.cpp)
+target_include_directories(apm_image_io PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(apm_image_io PRIVATE PkgConfig::OIIO)
+target_compile_options(apm_image_io PRIVATE -Wall -Wextra)
+install(TARGETS apm_image_io LIBRARY DESTINATION lib/apm-engine COMPONENT cli)
+install(TARGETS apm_image_io LIBRARY DESTINATION apm COMPONENT python)
+# Its headers, without linking it: version macros (--version) and an inline curve.
+set(oiio_headers $<TARGET_PROPERTY:PkgConfig::OIIO,INTERFACE_INCLUDE_DIRECTORIES>)
+
 apm_module(output)
-target_link_libraries(apm_output PUBLIC apm_scene PRIVATE PkgConfig::OIIO
-                      OpenSSL::Crypto fmt::fmt)
+target_include_directories(apm_output PRIVATE ${oiio_headers})
+target_link_libraries(apm_output PUBLIC apm_scene PRIVATE OpenSSL::Crypto fmt::fmt
+                      ${CMAKE_DL_LIBS})
+# A build finds the library in its own tree.
+target_compile_definitions(apm_output
+                           PRIVATE APM_IMAGE_IO_BUILD_DIR="$<TARGET_FILE_DIR:apm_image_io>")
+add_dependencies(apm_output apm_image_io)
 
 apm_module(render)
 target_link_libraries(apm_render PUBLIC apm_scene apm_accel apm_cl apm_photon apm_output
@@ -48,9 +65,8 @@ target_compile_definitions(apm_job PRIVATE APM_VERSION="${PROJECT_VERSION}")
 file(GLOB cli_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_executable(apm-engine ${cli_srcs})
 # OpenImageIO and nanoflann only for their version macros (--version).
-target_include_directories(apm-engine PRIVATE ${NANOFLANN_INCLUDE_DIR})
-target_link_libraries(apm-engine PRIVATE apm_job apm_log CLI11::CLI11 fmt::fmt
-                      PkgConfig::OIIO)
+target_include_directories(apm-engine PRIVATE ${NANOFLANN_INCLUDE_DIR} ${oiio_headers})
+target_link_libraries(apm-engine PRIVATE apm_job apm_log CLI11::CLI11 fmt::fmt)
 target_compile_options(apm-engine PRIVATE -Wall -Wextra)
 install(TARGETS apm-engine COMPONENT cli)
 

@@ -34,6 +34,10 @@ assert r.image.shape == (45, 30, 3) and np.isfinite(r.image).all() and r.image.m
 assert r.stats["image"] == {"width": 30, "height": 45}, r.stats["image"]
 r.write("out/pip.exr")
 assert Path("out/pip.stats.json").is_file()
+# The image library the write loaded is the package's own, not the build tree's.
+maps = Path("/proc/self/maps").read_text().splitlines()
+image_io = {m.split()[-1] for m in maps if m.endswith("/libapm_image_io.so")}
+assert image_io and all(Path(p).resolve().is_relative_to(site) for p in image_io), image_io
 print(f"pip_install: apm {_engine.version()} from {apm.__file__}: rendered "
       f"{r.image.shape[1]} x {r.image.shape[0]}, mean {r.image.mean():.4f}")
 PY

@@ -143,6 +143,25 @@ TEST(Cli, BadSceneIsOneErrorLineAndWritesNothing) {
     EXPECT_EQ(std::distance(fs::directory_iterator(d), fs::directory_iterator()), 1);
 }
 
+// OpenImageIO brings 260 shared libraries, 0.3-0.4 s to load (docs/PERFORMANCE.md,
+// "Process start"): the engine loads them only to write or read an image.
+TEST(Cli, OnlyACommandThatWritesAnImageLoadsTheImageLibrary) {
+    TempDir dir;
+    // The dynamic loader names every object it loads under LD_DEBUG=files.
+    const auto loads_oiio = [](const std::string& args) {
+        const CliRun r =
+            apm::test::run("LD_DEBUG=files " + apm::test::engine_command(args));
+        return r.err.find("libOpenImageIO.so") != std::string::npos;
+    };
+    EXPECT_FALSE(loads_oiio("--help"));
+    EXPECT_FALSE(loads_oiio("info scenes/cornell.yaml"));
+    EXPECT_FALSE(loads_oiio("render scenes/cornell.yaml --set image.widht=3 -o " +
+                            dir.file("refused.exr")));
+    EXPECT_TRUE(loads_oiio(fmt::format("render scenes/cornell.yaml {} -o {}", kSmall,
+                                       dir.file("small.png"))));
+    EXPECT_TRUE(fs::exists(dir.file("small.png")));
+}
+
 TEST(Cli, BadOverrideAndUnwritableOutput) {
     TempDir dir;
     const fs::path& d = dir.path();

@@ -141,20 +141,20 @@ void check_profiled_render(const std::string& mode, const std::string& extra) {
         EXPECT_GE(s.begin, 0.0) << s.name;
         if (s.name == "scene_load" || s.name == "device")
             EXPECT_LE(s.end, total.begin) << s.name;
-        else if (s.name == "output")
+        else if (s.name == "output" || s.name == "image_library")
             EXPECT_GE(s.begin, total.end) << s.name;
         else
             EXPECT_TRUE(inside(s, total)) << s.name << " at " << s.begin;
     }
     // The stages the render plan names (kernel_build, the passes' stages) have spans.
-    for (const char* name : {"scene_load", "device", "bvh", "kernel_build", "output"})
+    for (const char* name :
+         {"scene_load", "device", "bvh", "kernel_build", "output", "image_library"})
         EXPECT_TRUE(stage_sum.count(name)) << name;
     // Each sub-stage lies inside one span of the stage that holds it.
-    const std::map<std::string, std::string> kParent = {{"eye_kernels", "eye_pass"},
-                                                        {"gathers", "eye_pass"},
-                                                        {"indirect", "gathers"},
-                                                        {"irradiance_records", "kdtree"},
-                                                        {"irradiance_cache", "kdtree"}};
+    const std::map<std::string, std::string> kParent = {
+        {"eye_kernels", "eye_pass"},    {"gathers", "eye_pass"},
+        {"indirect", "gathers"},        {"irradiance_records", "kdtree"},
+        {"irradiance_cache", "kdtree"}, {"image_library", "output"}};
     for (const Event& s : stages) {
         if (!kParent.count(s.name)) continue;
         int held = 0;

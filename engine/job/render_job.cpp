@@ -10,6 +10,7 @@
 #include <memory>
 #include <optional>
 
+#include "engine/output/image_io.h"
 #include "engine/output/metrics.h"
 #include "engine/output/output_set.h"
 #include "engine/render/render_plan.h"
@@ -128,6 +129,14 @@ void OutputWriter::write(const RenderResult& r, float exposure,
                    {"apm:plan", r.stats["plan"].dump()}};
     exr.camera = r.camera;
     checkpoint();
+    if (!set->images.empty()) {
+        // Loaded by the first image written (0.3-0.4 s; docs/PERFORMANCE.md), before
+        // any file is: where it cannot be, nothing is written.
+        const auto load = std::chrono::steady_clock::now();
+        image_io();
+        if (profile)
+            profile->add_span("image_library", load, std::chrono::steady_clock::now());
+    }
     // The images and the photon dump are independent files: written at once, the set
     // takes as long as its slowest file, not their sum.
     std::vector<std::function<void()>> writes;

@@ -1,33 +1,32 @@
 #include "engine/output/metrics.h"
 
-#include <OpenImageIO/imageio.h>
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <stdexcept>
 
+#include "engine/output/image_io.h"
 #include "engine/output/writers.h"
 
 namespace apm {
 
 RgbImage read_rgb(const std::string& path) {
-    auto in = OIIO::ImageInput::open(path);
-    if (!in) throw OutputError(fmt::format("cannot read {}: {}", path, OIIO::geterror()));
-    const OIIO::ImageSpec& spec = in->spec();
+    ImageDesc desc;
+    std::vector<float> all;
+    if (const ImageStatus s = image_io().read(path, desc, all); !s)
+        throw OutputError(fmt::format("cannot read {}: {}", path, s.message));
     std::vector<int> idx;
     for (const char* c : {"R", "G", "B"}) {
-        auto it = std::find(spec.channelnames.begin(), spec.channelnames.end(), c);
-        if (it == spec.channelnames.end())
+        auto it = std::find(desc.channels.begin(), desc.channels.end(), c);
+        if (it == desc.channels.end())
             throw OutputError(fmt::format("{} has no R, G, B channels", path));
-        idx.push_back(static_cast<int>(it - spec.channelnames.begin()));
+        idx.push_back(static_cast<int>(it - desc.channels.begin()));
     }
-    std::vector<float> all(size_t(spec.width) * spec.height * spec.nchannels);
-    if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, all.data()))
-        throw OutputError(fmt::format("cannot read {}: {}", path, in->geterror()));
-    RgbImage img{spec.width, spec.height, {}};
-    img.rgb.resize(size_t(spec.width) * spec.height * 3);
-    for (size_t p = 0; p < size_t(spec.width) * spec.height; ++p)
-        for (int c = 0; c < 3; ++c) img.rgb[3 * p + c] = all[p * spec.nchannels + idx[c]];
+    const size_t nch = desc.channels.size(), n = size_t(desc.width) * desc.height;
+    RgbImage img{desc.width, desc.height, {}};
+    img.rgb.resize(n * 3);
+    for (size_t p = 0; p < n; ++p)
+        for (int c = 0; c < 3; ++c) img.rgb[3 * p + c] = all[p * nch + idx[c]];
     return img;
 }
 

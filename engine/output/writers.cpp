@@ -2,7 +2,6 @@
 // (output_set.cpp): written beside the destination, renamed into place when complete.
 #include "engine/output/writers.h"
 
-#include <OpenImageIO/imageio.h>
 #include <fcntl.h>
 #include <fmt/format.h>
 #include <sys/statvfs.h>
@@ -24,6 +23,7 @@
 #include <string_view>
 
 #include "engine/output/camera_matrices.h"
+#include "engine/output/image_io.h"
 #include "engine/output/layers.h"
 #include "engine/output/output_set.h"
 #include "engine/output/srgb.h"
@@ -139,20 +139,21 @@ void check_layer(const std::string& path, const std::vector<float>& v, size_t wa
                                v.size(), want));
 }
 
-// Writes one image with OIIO to the temporary of `to`.
-void write_image(const AtomicFile& to, const char* format, const OIIO::ImageSpec& spec,
+// Writes one image to the temporary of `to`.
+void write_image(const AtomicFile& to, const char* format, const ImageDesc& desc,
                  const void* pixels) {
-    // The format is named explicitly: the temporary's name has no image extension.
-    auto out = OIIO::ImageOutput::create(format);
-    if (!out) fail(to.path(), OIIO::geterror());
-    if (!out->open(to.temp_path(), spec)) fail_io(to, out->geterror());
-    if (!out->write_image(spec.format, pixels)) {
-        std::string err = out->geterror();
-        out->close();
-        fail_io(to, err);
-    }
-    if (!out->close()) fail_io(to, out->geterror());
+    const ImageStatus s = image_io().write(to.temp_path(), format, desc, pixels);
+    if (s.failure == ImageStatus::Failure::format) fail(to.path(), s.message);
+    if (!s) fail_io(to, s.message);
     check_not_full(to);
+}
+
+// A matrix as the image library takes it: 16 floats, row by row.
+std::array<float, 16> flat(const Matrix44& m) {
+    std::array<float, 16> out{};
+    for (int r = 0; r < 4; ++r)
+        for (int c = 0; c < 4; ++c) out[4 * r + c] = m[r][c];
+    return out;
 }
 
 }  // namespace
@@ -269,20 +270,15 @@ void write_exr(const AtomicFile& to, const Frame& frame, const ExrContents& cont
                 *px++ = (frame.*layer->data)[layer->channels * i + k];
     }
 
-    OIIO::ImageSpec spec(frame.width, frame.height, nch, OIIO::TypeDesc::FLOAT);
-    spec.channelnames = names;
-    spec.alpha_channel = -1;
+    ImageDesc desc{frame.width, frame.height, names, false, contents.strings, {}};
     // Lossless and chosen for speed: RLE writes a Cornell EXR in 0.06 s against ZIP's
     // 0.10 s, at 1.5x its size (docs/PERFORMANCE.md, "Where the time goes").
-    spec.attribute("compression", "rle");
-    for (const auto& [name, value] : contents.strings) spec.attribute(name, value);
+    desc.strings.insert(desc.strings.begin(), {"compression", "rle"});
     if (contents.camera) {
-        const Matrix44 w2c = world_to_camera(*contents.camera);
-        const Matrix44 w2n = world_to_ndc(*contents.camera);
-        spec.attribute("worldToCamera", OIIO::TypeDesc::TypeMatrix44, w2c.data());
-        spec.attribute("worldToNDC", OIIO::TypeDesc::TypeMatrix44, w2n.data());
+        desc.matrices = {{"worldToCamera", flat(world_to_camera(*contents.camera))},
+                         {"worldToNDC", flat(world_to_ndc(*contents.camera))}};
     }
-    write_image(to, "exr", spec, pixels.data());
+    write_image(to, "exr", desc, pixels.data());
 }
 
 void write_preview(const AtomicFile& to, ImageFormat format, const Frame& frame,
@@ -298,10 +294,10 @@ void write_preview(const AtomicFile& to, ImageFormat format, const Frame& frame,
     for (size_t i = 0; i < 3 * n; ++i) {
         pixels[i] = to_byte(linear_to_srgb(frame.beauty[i] * scale));
     }
-    OIIO::ImageSpec spec(frame.width, frame.height, 3, OIIO::TypeDesc::UINT8);
-    spec.attribute("oiio:ColorSpace", "sRGB");
-    if (format == ImageFormat::jpeg) spec.attribute("compression", "jpeg:95");
-    write_image(to, format == ImageFormat::png ? "png" : "jpeg", spec, pixels.data());
+    ImageDesc desc{frame.width, frame.height, {"R", "G", "B"}, true, {}, {}};
+    desc.strings.push_back({"oiio:ColorSpace", "sRGB"});
+    if (format == ImageFormat::jpeg) desc.strings.push_back({"compression", "jpeg:95"});
+    write_image(to, format == ImageFormat::png ? "png" : "jpeg", desc, pixels.data());
 }
 
 // ---- JSON and the photon dump ----
