@@ -36,7 +36,17 @@ target_link_libraries(apm_photon PUBLIC apm_scene apm_cl Threads::Threads PRIVAT
 # OpenImageIO in a shared object of its own, which the output module loads when an image
 # is written or read (engine/output/image_io.h): no command waits for its libraries
 # otherwise. Installed beside the Python module and in lib/apm-engine/ beside bin/.
-add_library(apm_image_io MODULE image_io/oiio_plugin.cpp)
+# APM_IMAGE_IO_AT_START links it into the programs instead, for the sanitizer builds:
+# GCC 12's LeakSanitizer misreads glibc 2.36's dynamic TLS, which OpenImageIO's libraries
+# take when they are loaded by dlopen, and crashes at exit ("Tracer caught signal 11").
+# The loader then finds the library already loaded.
+option(APM_IMAGE_IO_AT_START "Link the image library instead of loading it on first use"
+       OFF)
+if(APM_IMAGE_IO_AT_START)
+  add_library(apm_image_io SHARED image_io/oiio_plugin.cpp)
+else()
+  add_library(apm_image_io MODULE image_io/oiio_plugin.cpp)
+endif()
 target_include_directories(apm_image_io PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(apm_image_io PRIVATE PkgConfig::OIIO)
 target_compile_options(apm_image_io PRIVATE -Wall -Wextra)
@@ -53,6 +63,11 @@ target_link_libraries(apm_output PUBLIC apm_scene PRIVATE OpenSSL::Crypto fmt::f
 target_compile_definitions(apm_output
                            PRIVATE APM_IMAGE_IO_BUILD_DIR="$<TARGET_FILE_DIR:apm_image_io>")
 add_dependencies(apm_output apm_image_io)
+if(APM_IMAGE_IO_AT_START)
+  target_link_libraries(apm_output PRIVATE apm_image_io)
+  # The tests that the library loads only on use skip themselves.
+  target_compile_definitions(apm_output PUBLIC APM_IMAGE_IO_AT_START)
+endif()
 
 apm_module(render)
 target_link_libraries(apm_render PUBLIC apm_scene apm_accel apm_cl apm_photon apm_output

@@ -12,6 +12,9 @@ if [ ! -f build-asan/CMakeCache.txt ]; then
         -DCMAKE_C_FLAGS="$flags" -DCMAKE_CXX_FLAGS="$flags" \
         -DAPM_PYTHON="$PWD/.venv/bin/python" -DAPM_BUILD_PYTHON=OFF >/dev/null
 fi
+# The image library linked, not loaded on use (engine/CMakeLists.txt: LeakSanitizer and
+# the TLS of libraries loaded by dlopen); also in a build-asan/ configured before.
+cmake -S . -B build-asan -DAPM_IMAGE_IO_AT_START=ON >/dev/null
 cmake --build build-asan -j "$(nproc)" --target scene_tests photon_tests output_tests \
     render_tests 2>&1 | grep -vE '^\[ *[0-9]+%\]|^-- ' || true
 test "${PIPESTATUS[0]}" -eq 0

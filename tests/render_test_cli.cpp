@@ -146,6 +146,9 @@ TEST(Cli, BadSceneIsOneErrorLineAndWritesNothing) {
 // OpenImageIO brings 260 shared libraries, 0.3-0.4 s to load (docs/PERFORMANCE.md,
 // "Process start"): the engine loads them only to write or read an image.
 TEST(Cli, OnlyACommandThatWritesAnImageLoadsTheImageLibrary) {
+#ifdef APM_IMAGE_IO_AT_START
+    GTEST_SKIP() << "built with APM_IMAGE_IO_AT_START: the library loads at start";
+#endif
     TempDir dir;
     // The dynamic loader names every object it loads under LD_DEBUG=files.
     const auto loads_oiio = [](const std::string& args) {
