@@ -130,8 +130,8 @@ void OutputWriter::write(const RenderResult& r, float exposure,
     exr.camera = r.camera;
     checkpoint();
     if (!set->images.empty()) {
-        // Loaded by the first image written (0.3-0.4 s; docs/PERFORMANCE.md), before
-        // any file is: where it cannot be, nothing is written.
+        // The image library (image_io.h), loaded by a command's first image, before any
+        // file is written: where it cannot be, nothing is.
         const auto load = std::chrono::steady_clock::now();
         image_io();
         if (profile)
