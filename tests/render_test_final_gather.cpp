@@ -91,6 +91,30 @@ TEST(FinalGather, StatsCountRaysPixelsAndRecords) {
     EXPECT_EQ(st["plan"]["final_gather"]["rays_x"], 4);
 }
 
+// A supersampled pixel's samples share its gather budget: with aa = 4 every pixel has 16
+// samples, each gathered with (8 / 4) x (8 / 4) = 4 of the 64 rays, so the image traces
+// as many gather rays as with one sample per pixel, and every path is still counted
+// once (the furnace's analytic 0.25, FurnaceCountsEveryPathOnce).
+TEST(FinalGather, SupersampledPixelsShareTheirGatherRays) {
+    const std::vector<Override> base = {{"mode", "conventional"},
+                                        {"indirect", "final_gather"},
+                                        {"final_gather.rays", "64"}};
+    const int pixels = 64 * 64;  // the furnace's own size: the wall's noise averages out
+    RenderResult one =
+        render_file("scenes/furnace.yaml", concat(base, {{"sampling.aa", "1"}}));
+    RenderResult sixteen =
+        render_file("scenes/furnace.yaml", concat(base, {{"sampling.aa", "4"}}));
+    EXPECT_EQ(one.stats["indirect"]["final_gather_rays"], pixels * 64);
+    EXPECT_EQ(sixteen.stats["pixels"]["aa_supersampled"], pixels);
+    EXPECT_EQ(sixteen.stats["indirect"]["final_gather_rays"], pixels * 16 * 4);
+    const double indirect = mean(sixteen.frame.indirect);
+    std::printf(
+        "furnace, 16 samples of 4 gather rays: indirect %.4f (analytic 0.25); one "
+        "sample of 64: %.4f\n",
+        indirect, mean(one.frame.indirect));
+    EXPECT_NEAR(indirect / 0.25, 1.0, 0.02);
+}
+
 // The reference for the walls: today the global map's own estimate at 5x the photons,
 // conventional. When `--mode reference` (the path tracer) lands, the reference becomes
 // that render: change this one function.

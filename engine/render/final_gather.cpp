@@ -51,46 +51,55 @@ void FinalGather::prepare(const PhotonTraceResult& photons,
     rays_ = record_misses_ = 0;
 }
 
-// Runs `kernel` over points * N work-items; its last three arguments are (primaries,)
-// the hits and the ray counter.
+FinalGather::Rays FinalGather::rays_per_sample(int samples) const {
+    int d = 1;
+    while ((d + 1) * (d + 1) <= samples) ++d;
+    return {std::max(1, params_.rays_x / d), std::max(1, params_.rays_y / d)};
+}
+
+// Runs `kernel` over points * rays work-items; its last three arguments are
+// (primaries,) the hits and the ray counter.
 template <class Hit, class Kernel>
-std::vector<Hit> FinalGather::launch(Kernel& kernel, size_t points, const cl::Buffer& in,
+std::vector<Hit> FinalGather::launch(Kernel& kernel, size_t points, Rays rays,
+                                     const cl::Buffer& in,
                                      const cl::Buffer* primaries) const {
     abi::GatherParams p = params_;
     p.num_points = static_cast<int>(points);
-    const size_t n = points * rays_per_point();
+    p.rays_x = rays.x;
+    p.rays_y = rays.y;
+    const size_t n = points * static_cast<size_t>(rays.count());
     cl::Buffer out(cl_.context(), CL_MEM_WRITE_ONLY, n * sizeof(Hit));
     int zero = 0;
-    cl::Buffer rays(cl_.context(), CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sizeof(int),
-                    &zero);
+    cl::Buffer counter(cl_.context(), CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR,
+                       sizeof(int), &zero);
     if (primaries)
         set_args(kernel, device_.nodes, device_.prims, device_.materials, device_.camera,
-                 p, in, *primaries, out, rays);
+                 p, in, *primaries, out, counter);
     else
         set_args(kernel, device_.nodes, device_.prims, device_.materials, p, in, out,
-                 rays);
+                 counter);
     cl_.launch(kernel, global_range(n));
     std::vector<Hit> hits;
     read_back(cl_, out, hits, n);
     int traced = 0;
-    cl_.queue().enqueueReadBuffer(rays, CL_TRUE, 0, sizeof(int), &traced);
+    cl_.queue().enqueueReadBuffer(counter, CL_TRUE, 0, sizeof(int), &traced);
     rays_ += traced;
     return hits;
 }
 
 std::vector<Vec3> FinalGather::gather(const std::vector<abi::HitRecord>& points,
-                                      HostPool& pool,
+                                      HostPool& pool, Rays rays,
                                       std::vector<float>* harmonic_distance) const {
     std::vector<Vec3> e(points.size());
     if (harmonic_distance) harmonic_distance->assign(points.size(), 0.0f);
-    const size_t per_point = rays_per_point();
+    const size_t per_point = static_cast<size_t>(rays.count());
     const size_t chunk = std::max<size_t>(1, kRaysPerLaunch / per_point);
     for (size_t first = 0; first < points.size(); first += chunk) {
         const size_t count = std::min(chunk, points.size() - first);
         const std::vector<abi::HitRecord> part(points.begin() + first,
                                                points.begin() + first + count);
         const auto hits =
-            launch<abi::GatherHit>(trace_, count, upload(cl_, part), nullptr);
+            launch<abi::GatherHit>(trace_, count, rays, upload(cl_, part), nullptr);
         std::vector<int> misses(count, 0);
         pool.ranges(static_cast<int>(count), [&](int b, int end) {
             // Ray-major over the chunk: ray k of neighbouring points leaves in the same
@@ -132,7 +141,7 @@ std::vector<Vec3> FinalGather::gather(const std::vector<abi::HitRecord>& points,
 
 std::vector<GatherRecord> FinalGather::records(const std::vector<float>& xy,
                                                HostPool& pool) const {
-    const size_t total = xy.size() / 2, per_point = rays_per_point();
+    const size_t total = xy.size() / 2, per_point = static_cast<size_t>(rays().count());
     std::vector<GatherRecord> out(total);
     const size_t chunk = std::max<size_t>(1, kRaysPerLaunch / per_point);
     for (size_t first = 0; first < total; first += chunk) {
@@ -141,8 +150,8 @@ std::vector<GatherRecord> FinalGather::records(const std::vector<float>& xy,
                                       xy.begin() + 2 * (first + count));
         cl::Buffer primaries(cl_.context(), CL_MEM_WRITE_ONLY,
                              count * sizeof(abi::HitRecord));
-        const auto hits =
-            launch<abi::GatherDualHit>(dual_, count, upload(cl_, part), &primaries);
+        const auto hits = launch<abi::GatherDualHit>(dual_, count, rays(),
+                                                     upload(cl_, part), &primaries);
         std::vector<abi::HitRecord> prim;
         read_back(cl_, primaries, prim, count);
         pool.ranges(static_cast<int>(count), [&](int b, int end) {

@@ -33,16 +33,30 @@ class FinalGather {
     void prepare(const PhotonTraceResult& photons, const EstimateSettings& settings,
                  uint32_t seed, HostPool& pool);
     const EstimateSettings& estimate() const { return estimate_; }
-    // E at each point (nearest records at the gather hits); with `harmonic_distance`,
-    // also each point's harmonic mean distance to its gather hits (GatherRecord's).
+
+    // A gather's stratified rays per point: x * y.
+    struct Rays {
+        int x = 0, y = 0;
+        int count() const { return x * y; }
+    };
+    // The whole budget: final_gather.rays, a pixel's gather when it has one sample.
+    Rays rays() const { return {params_.rays_x, params_.rays_y}; }
+    // The share of one of a pixel's `samples` sub-samples: each axis divided by
+    // floor(sqrt(samples)), at least one ray, so that a supersampled pixel gathers about
+    // as many rays as a pixel with one sample (the sub-samples average their noise).
+    Rays rays_per_sample(int samples) const;
+
+    // E at each point (nearest records at the gather hits) from `rays` per point; with
+    // `harmonic_distance`, also each point's harmonic mean distance to its gather hits
+    // (GatherRecord's).
     std::vector<Vec3> gather(const std::vector<abi::HitRecord>& points, HostPool& pool,
+                             Rays rays,
                              std::vector<float>* harmonic_distance = nullptr) const;
     // Records at image points xy (x0, y0, x1, y1, ..., pixels; the smooth record field
     // at the gather hits, so that E is differentiable).
     std::vector<GatherRecord> records(const std::vector<float>& xy, HostPool& pool) const;
 
-    int rays_per_point() const { return params_.rays_x * params_.rays_y; }
-    long long rays() const { return rays_; }
+    long long rays_traced() const { return rays_; }
     long long record_misses() const { return record_misses_; }
     size_t irradiance_records() const { return records_.size(); }
     size_t global_photons() const { return map_.size(); }
@@ -57,8 +71,8 @@ class FinalGather {
     bool lookup_records() const { return !(estimate_.fixed_radius > 0); }
 
     template <class Hit, class Kernel>
-    std::vector<Hit> launch(Kernel& kernel, size_t points, const cl::Buffer& in,
-                            const cl::Buffer* primaries) const;
+    std::vector<Hit> launch(Kernel& kernel, size_t points, Rays rays,
+                            const cl::Buffer& in, const cl::Buffer* primaries) const;
 
     ClContext& cl_;
     const DeviceScene& device_;

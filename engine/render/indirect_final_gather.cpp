@@ -186,8 +186,14 @@ class FinalGatherIndirect final : public IndirectEstimate {
         const std::vector<char> served = settings_.cache
                                              ? world_lookup(points, world_e, pool)
                                              : std::vector<char>(points.size(), 0);
-        std::vector<abi::HitRecord> rest;
-        std::vector<size_t> rest_slots;
+        // The rest is gathered, each point with its sample's share of its pixel's rays:
+        // one launch per share (a pixel with one sample, a supersampled pixel).
+        struct Batch {
+            FinalGather::Rays rays;
+            std::vector<abi::HitRecord> points;
+            std::vector<size_t> slots;
+        };
+        std::vector<Batch> batches;
         int last_pixel = -1;
         for (size_t j = 0; j < points.size(); ++j) {
             if (served[j]) {
@@ -195,13 +201,23 @@ class FinalGatherIndirect final : public IndirectEstimate {
                 ++world_lookups_;
                 continue;
             }
-            rest.push_back(points[j]);
-            rest_slots.push_back(slots[j]);
-            gathered_pixels_ += pixel_of[j] != last_pixel;
-            last_pixel = pixel_of[j];
+            const int i = pixel_of[j];
+            const FinalGather::Rays rays =
+                gather_.rays_per_sample(tr.sample_offset[i + 1] - tr.sample_offset[i]);
+            auto b = std::find_if(batches.begin(), batches.end(), [&](const Batch& c) {
+                return c.rays.x == rays.x && c.rays.y == rays.y;
+            });
+            if (b == batches.end())
+                b = batches.insert(batches.end(), Batch{rays, {}, {}});
+            b->points.push_back(points[j]);
+            b->slots.push_back(slots[j]);
+            gathered_pixels_ += i != last_pixel;
+            last_pixel = i;
         }
-        const std::vector<Vec3> e = gather_.gather(rest, pool);
-        for (size_t j = 0; j < rest.size(); ++j) out[rest_slots[j]] = e[j];
+        for (const Batch& b : batches) {
+            const std::vector<Vec3> e = gather_.gather(b.points, pool, b.rays);
+            for (size_t j = 0; j < b.points.size(); ++j) out[b.slots[j]] = e[j];
+        }
     }
 
     nlohmann::json stats() const override {
@@ -209,7 +225,7 @@ class FinalGatherIndirect final : public IndirectEstimate {
                 {"irradiance_records", gather_.irradiance_records()}};
     }
     nlohmann::json pass_stats() const override {
-        nlohmann::json ind = {{"final_gather_rays", gather_.rays()},
+        nlohmann::json ind = {{"final_gather_rays", gather_.rays_traced()},
                               {"irradiance_records", gather_.irradiance_records()},
                               {"record_misses", gather_.record_misses()}};
         if (settings_.cache) {
@@ -273,7 +289,9 @@ class FinalGatherIndirect final : public IndirectEstimate {
         std::vector<abi::HitRecord> sites;
         for (size_t i : spaced_subset(unserved, world_)) sites.push_back(unserved[i]);
         std::vector<float> distance;
-        const std::vector<Vec3> irr = gather_.gather(sites, pool, &distance);
+        // A record serves many points: the whole budget, whatever pixel placed it.
+        const std::vector<Vec3> irr =
+            gather_.gather(sites, pool, gather_.rays(), &distance);
         std::vector<GatherRecord> recs(sites.size());
         for (size_t i = 0; i < sites.size(); ++i) {
             const abi::HitRecord& h = sites[i];
