@@ -93,8 +93,9 @@ TEST(FinalGather, StatsCountRaysPixelsAndRecords) {
 
 // A supersampled pixel's samples share its gather budget: with aa = 4 every pixel has 16
 // samples, each gathered with (8 / 4) x (8 / 4) = 4 of the 64 rays, so the image traces
-// as many gather rays as with one sample per pixel, and every path is still counted
-// once (the furnace's analytic 0.25, FurnaceCountsEveryPathOnce).
+// as many gather rays as with one sample per pixel (with aa = 3, 9 x 9: about as many),
+// and every path is still counted once (the furnace's analytic 0.25,
+// FurnaceCountsEveryPathOnce).
 TEST(FinalGather, SupersampledPixelsShareTheirGatherRays) {
     const std::vector<Override> base = {{"mode", "conventional"},
                                         {"indirect", "final_gather"},
@@ -107,6 +108,10 @@ TEST(FinalGather, SupersampledPixelsShareTheirGatherRays) {
     EXPECT_EQ(one.stats["indirect"]["final_gather_rays"], pixels * 64);
     EXPECT_EQ(sixteen.stats["pixels"]["aa_supersampled"], pixels);
     EXPECT_EQ(sixteen.stats["indirect"]["final_gather_rays"], pixels * 16 * 4);
+    // 3 x 3 samples: 8 / 3 rounds to 3 rays per axis, 81 in the pixel.
+    RenderResult nine =
+        render_file("scenes/furnace.yaml", concat(base, {{"sampling.aa", "3"}}));
+    EXPECT_EQ(nine.stats["indirect"]["final_gather_rays"], pixels * 9 * 9);
     const double indirect = mean(sixteen.frame.indirect);
     std::printf(
         "furnace, 16 samples of 4 gather rays: indirect %.4f (analytic 0.25); one "

@@ -54,7 +54,10 @@ void FinalGather::prepare(const PhotonTraceResult& photons,
 FinalGather::Rays FinalGather::rays_per_sample(int samples) const {
     int d = 1;
     while ((d + 1) * (d + 1) <= samples) ++d;
-    return {std::max(1, params_.rays_x / d), std::max(1, params_.rays_y / d)};
+    // Rounded, not truncated: 3 x 3 sub-samples of 8 x 8 rays take 3 x 3 each (81 in the
+    // pixel), not 2 x 2 (36).
+    const auto share = [d](int side) { return std::max(1, (side + d / 2) / d); };
+    return {share(params_.rays_x), share(params_.rays_y)};
 }
 
 // Runs `kernel` over points * rays work-items; its last three arguments are

@@ -42,8 +42,9 @@ class FinalGather {
     // The whole budget: final_gather.rays, a pixel's gather when it has one sample.
     Rays rays() const { return {params_.rays_x, params_.rays_y}; }
     // The share of one of a pixel's `samples` sub-samples: each axis divided by
-    // floor(sqrt(samples)), at least one ray, so that a supersampled pixel gathers about
-    // as many rays as a pixel with one sample (the sub-samples average their noise).
+    // floor(sqrt(samples)), rounded, at least one ray, so that a supersampled pixel
+    // gathers about as many rays as a pixel with one sample (the sub-samples average
+    // their noise).
     Rays rays_per_sample(int samples) const;
 
     // E at each point (nearest records at the gather hits) from `rays` per point; with
