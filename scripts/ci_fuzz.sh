@@ -2,7 +2,9 @@
 # CI: builds the libFuzzer harnesses of engine/scene (tests/fuzz, Debian's clang) in
 # build-fuzz/ and runs each for APM_FUZZ_SECONDS (default 30) from the shipped scenes and
 # tests/fuzz/corpus/. Fails on any crash, leak, hang (10 s an input) or failed check; the
-# reproducer is left in build-fuzz/artifacts/ (docs/RELIABILITY.md says what to do with it).
+# reproducer is left in build-fuzz/artifacts/ (docs/RELIABILITY.md says what to do with it),
+# beside the failed run's log and the inputs it had collected: a finding that an earlier
+# input caused (memory written after it was freed) needs them to be replayed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${APM_FUZZ_SECONDS:-30}
@@ -31,7 +33,11 @@ run() {
         -artifact_prefix="build-fuzz/artifacts/$harness-" "$work/$harness" "$@" \
         >"$work/$harness.log" 2>&1; then
         tail -n 40 "$work/$harness.log"
-        echo "ci_fuzz: $harness failed; reproducer in build-fuzz/artifacts/" >&2
+        rm -rf "build-fuzz/artifacts/$harness-corpus"
+        cp -r "$work/$harness" "build-fuzz/artifacts/$harness-corpus"
+        cp "$work/$harness.log" "build-fuzz/artifacts/$harness.log"
+        echo "ci_fuzz: $harness failed; reproducer in build-fuzz/artifacts/, with the" \
+            "run's log ($harness.log) and collected inputs ($harness-corpus/)" >&2
         exit 1
     fi
     echo "ci_fuzz: $harness: $(sed -n 's/^stat::number_of_executed_units: *//p' \

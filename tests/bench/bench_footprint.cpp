@@ -40,11 +40,13 @@ int main(int argc, char** argv) {
         "apm-bench-footprint: footprint traversal with duals vs plain traversal"};
     std::string scene_path = "scenes/cornell.yaml";
     int rounds = 9, repeat = 3;
-    std::vector<std::string> sets;
+    std::vector<std::string> sets, stages;
     app.add_option("scene", scene_path, "Scene file");
     app.add_option("--rounds", rounds, "Interleaved rounds; the median is reported");
     app.add_option("--repeat", repeat, "Launches per timing");
     app.add_option("--set", sets, "Scene overrides, e.g. image.width=600");
+    app.add_option("--stage", stages, "Only these rays: primary, shadow, path")
+        ->check(CLI::IsMember({"primary", "shadow", "path"}));
     CLI11_PARSE(app, argc, argv);
     try {
         std::vector<apm::Override> overrides;
@@ -86,6 +88,9 @@ int main(int argc, char** argv) {
         std::vector<Variant> variants;
         auto add = [&](const std::string& stage, const std::string& name, cl::Program& p,
                        const char* kernel, auto&&... args) {
+            if (!stages.empty() &&
+                std::find(stages.begin(), stages.end(), stage) == stages.end())
+                return;
             cl::Kernel k(p, kernel);
             int i = 0;
             (k.setArg(i++, args), ...);

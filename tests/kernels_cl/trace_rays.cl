@@ -14,8 +14,10 @@ APM_INLINE Ray Ray_Load(__global const float* rays, int i) {
 }
 
 // ---- The same rays through the generic APM_BVH_WALK skeleton ----
-// (the footprint traversal's, and plain rays' before Bvh_Traverse had its own loop): the
-// baseline that Bvh_Traverse must match hit for hit, and the benchmark's second column.
+// (the footprint traversal's) with the fmin/fmax slab test: the baseline that
+// Bvh_Traverse must match hit for hit, and the benchmark's "walk" column. Until
+// 2026-12-25 the skeleton tested each box when it was popped, as plain rays did before
+// Bvh_Traverse had its own loop.
 typedef struct RayWalk {
     const Ray* ray;
     float3 inv_d;
@@ -26,18 +28,20 @@ typedef struct RayWalk {
 // The slab test with fmin/fmax, as plain rays had it; bvh.h's Box_Enter gives the same
 // results faster.
 APM_INLINE bool Box_Hit(__global const BvhNode* node, float3 o, float3 inv_d, float tmin,
-                        float tmax) {
+                        float tmax, float* enter_out) {
     float3 bmin = vload3(0, node->bmin), bmax = vload3(0, node->bmax);
     float3 t0 = (bmin - o) * inv_d, t1 = (bmax - o) * inv_d;
     float3 lo = fmin(t0, t1), hi = fmax(t0, t1);
     float enter = fmax(fmax(lo.x, lo.y), fmax(lo.z, tmin));
     float leave = fmin(fmin(hi.x, hi.y), fmin(hi.z, tmax));
+    *enter_out = enter;
     return enter <= leave;
 }
 
-APM_INLINE bool RayWalk_Box(__global const BvhNode* n, RayWalk* w) {
-    return Box_Hit(n, w->ray->o, w->inv_d, w->ray->tmin, w->hit.t);
+APM_INLINE bool RayWalk_Box(__global const BvhNode* n, RayWalk* w, float* enter) {
+    return Box_Hit(n, w->ray->o, w->inv_d, w->ray->tmin, w->hit.t, enter);
 }
+APM_INLINE float RayWalk_Cut(const RayWalk* w) { return w->hit.t; }
 
 APM_INLINE bool RayWalk_Leaf(SceneRef s, __global const BvhNode* n, RayWalk* w) {
     for (int i = 0; i < n->count; ++i) {
@@ -54,7 +58,7 @@ APM_INLINE bool RayWalk_Leaf(SceneRef s, __global const BvhNode* n, RayWalk* w) 
     return false;
 }
 
-APM_BVH_WALK(Bvh_WalkRay, RayWalk, RayWalk_Box, RayWalk_Leaf)
+APM_BVH_WALK(Bvh_WalkRay, RayWalk, RayWalk_Box, RayWalk_Leaf, RayWalk_Cut)
 
 APM_INLINE Hit Walk_Traverse(SceneRef s, const Ray* ray, bool any_hit) {
     RayWalk w;

@@ -13,56 +13,69 @@ typedef struct SceneRef {
     __global const Prim* prims;
 } SceneRef;
 
-// At an inner node: pushes the far child and returns the child on the ray's near side
-// of the split (visited first). APM_BVH_WALK's step; Bvh_Traverse keeps its order.
-APM_INLINE int Bvh_Descend(__global const BvhNode* n, int node, const int* dir_neg,
-                           int* stack, int* sp) {
-    int axis = -n->count - 1;
-    int left = node + 1, right = n->offset;
-    if (dir_neg[axis]) {
-        stack[(*sp)++] = left;
-        return right;
-    }
-    stack[(*sp)++] = right;
-    return left;
-}
-
 // ---- The traversal skeleton ----
-// OpenCL C has no templates: APM_BVH_WALK(Name, State, Box, Leaf) defines
+// OpenCL C has no templates: APM_BVH_WALK(Name, State, Box, Leaf, Cut) defines
 //   void Name(SceneRef s, float3 dir, State* st)
-// the depth-first walk, nearer child first along dir. At each node it asks
-// `bool Box(__global const BvhNode* n, State* st)` whether to enter it; at an entered
-// leaf it calls `bool Leaf(SceneRef s, __global const BvhNode* n, State* st)` and stops
-// when that returns true. The footprint traversals (footprint.h) are instances with
-// their own always-inline callbacks, so each is compiled as if written out by hand.
-// Plain rays have their own loop (Bvh_Traverse below), with the same order and culling.
-#define APM_BVH_WALK(Name, State, Box, Leaf)                          \
-    APM_INLINE void Name(SceneRef s, float3 dir, State* st) {         \
-        int dir_neg[3] = {dir.x < 0.0f, dir.y < 0.0f, dir.z < 0.0f};  \
-        int stack[APM_BVH_STACK];                                     \
-        int sp = 0, node = 0;                                         \
-        while (true) {                                                \
-            __global const BvhNode* n = s.nodes + node;               \
-            if (Box(n, st)) {                                         \
-                if (n->count > 0) {                                   \
-                    if (Leaf(s, n, st)) return;                       \
-                } else {                                              \
-                    node = Bvh_Descend(n, node, dir_neg, stack, &sp); \
-                    continue;                                         \
-                }                                                     \
-            }                                                         \
-            if (sp == 0) return;                                      \
-            node = stack[--sp];                                       \
-        }                                                             \
+// the depth-first walk, nearer child first along the split axis of dir. It asks
+// `bool Box(__global const BvhNode* n, State* st, float* enter)` whether to enter a node
+// (and at which distance), at an entered leaf calls `bool Leaf(SceneRef s, __global const
+// BvhNode* n, State* st)` and stops when that returns true, and reads `float Cut(State*
+// st)`, the distance beyond which nothing can be found any more, which only Leaf
+// lowers. As Bvh_Traverse below: both children's boxes are tested at their parent, a
+// missed child is never pushed, and a pushed child whose entry lies beyond the cut-off
+// by the time it is popped is dropped without loading it. That is the test at the pop
+// itself: a box entered at e that passed with an earlier cut-off c' >= c passes with c
+// exactly when e <= c. The footprint traversals (footprint.h) are instances with their
+// own always-inline callbacks, so each is compiled as if written out by hand.
+#define APM_BVH_WALK(Name, State, Box, Leaf, Cut)                    \
+    APM_INLINE void Name(SceneRef s, float3 dir, State* st) {        \
+        int dir_neg[3] = {dir.x < 0.0f, dir.y < 0.0f, dir.z < 0.0f}; \
+        int stack[APM_BVH_STACK];                                    \
+        float stack_t[APM_BVH_STACK];                                \
+        int sp = 0, node = 0;                                        \
+        float enter;                                                 \
+        if (!Box(s.nodes, st, &enter)) return;                       \
+        while (true) {                                               \
+            __global const BvhNode* n = s.nodes + node;              \
+            int count = n->count;                                    \
+            if (count > 0) {                                         \
+                if (Leaf(s, n, st)) return;                          \
+            } else {                                                 \
+                int near = node + 1, far = n->offset;                \
+                if (dir_neg[-count - 1]) {                           \
+                    near = far;                                      \
+                    far = node + 1;                                  \
+                }                                                    \
+                float t_near, t_far;                                 \
+                bool hit_near = Box(s.nodes + near, st, &t_near);    \
+                bool hit_far = Box(s.nodes + far, st, &t_far);       \
+                if (hit_near) {                                      \
+                    if (hit_far) {                                   \
+                        stack[sp] = far;                             \
+                        stack_t[sp++] = t_far;                       \
+                    }                                                \
+                    node = near;                                     \
+                    continue;                                        \
+                }                                                    \
+                if (hit_far) {                                       \
+                    node = far;                                      \
+                    continue;                                        \
+                }                                                    \
+            }                                                        \
+            do {                                                     \
+                if (sp == 0) return;                                 \
+                --sp;                                                \
+            } while (stack_t[sp] > Cut(st));                         \
+            node = stack[sp];                                        \
+        }                                                            \
     }
 
 // ---- Plain rays: closest hit, or any hit (shadow rays) ----
-// Not an APM_BVH_WALK instance (docs/PERFORMANCE.md, "Ray rates"): at an inner node both
-// children's boxes are tested, a missed child is never pushed or re-read, and the stack
-// keeps each pushed child's entry distance, so that a child lying beyond a hit found
-// meanwhile is dropped without loading it. The visiting order is APM_BVH_WALK's (nearer
-// child along the split axis first) and the culling is the same, so the hits are the
-// same bit for bit, ties included (Traversal.SameHitsAsTheGenericWalkBitForBit).
+// The walk of APM_BVH_WALK written out for one ray (docs/PERFORMANCE.md, "Ray rates"),
+// the first to have that loop: the same order and culling, so the hits are those of
+// an APM_BVH_WALK instance bit for bit, ties included
+// (Traversal.SameHitsAsTheGenericWalkBitForBit, against tests/kernels_cl/trace_rays.cl's
+// walk with fmin/fmax).
 
 // The slab test, cheaper than with fmin/fmax and with the same results. Each axis's entry
 // and exit planes are picked by the direction's sign (`neg`: all bits set where inv_d <

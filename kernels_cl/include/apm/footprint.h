@@ -100,9 +100,11 @@ APM_INLINE Beam Beam_Make(const DRay* ray, const Offsets* o, const PredRays* pr)
 }
 
 // Does the box meet some ray of the beam at a distance in [tmin, tmax]? Conservative: per
-// axis, the union over the beam's rays of the parameter ranges inside the slab.
+// axis, the union over the beam's rays of the parameter ranges inside the slab. *enter:
+// the distance from which it may. The reductions are compares that drop a NaN (bvh.h's
+// Max_DropNaN), which give fmax/fmin's result in one instruction each.
 APM_INLINE bool Box_HitBeam(__global const BvhNode* node, const Beam* b, float tmin,
-                            float tmax) {
+                            float tmax, float* enter_out) {
     float3 lo = vload3(0, node->bmin), hi = vload3(0, node->bmax);
     float3 bmin = select(lo, -hi, b->neg), bmax = select(hi, -lo, b->neg);
     float3 n0 = bmin - b->ohi;  // > 0: every origin is before the slab
@@ -116,8 +118,9 @@ APM_INLINE bool Box_HitBeam(__global const BvhNode* node, const Beam* b, float t
                n0 * b->inv_fast, n0 > 0.0f);
     t0 = select(t0, ts, b->straddle);
     t1 = select(t1, (float3)(INFINITY), b->straddle);
-    float enter = fmax(fmax(t0.x, t0.y), fmax(t0.z, tmin));
-    float leave = fmin(fmin(t1.x, t1.y), fmin(t1.z, tmax));
+    float enter = Max_DropNaN(Max_DropNaN(Max_DropNaN(tmin, t0.x), t0.y), t0.z);
+    float leave = Min_DropNaN(Min_DropNaN(Min_DropNaN(tmax, t1.x), t1.y), t1.z);
+    *enter_out = enter;
     return enter <= leave;
 }
 
@@ -225,10 +228,12 @@ typedef struct FootprintWalk {
     float cut;
 } FootprintWalk;
 
-APM_INLINE bool FootprintWalk_Box(__global const BvhNode* n, FootprintWalk* w) {
+APM_INLINE bool FootprintWalk_Box(__global const BvhNode* n, FootprintWalk* w,
+                                  float* enter) {
     ++w->f.nodes;
-    return Box_HitBeam(n, &w->beam, w->ray->tmin, w->cut);
+    return Box_HitBeam(n, &w->beam, w->ray->tmin, w->cut, enter);
 }
+APM_INLINE float FootprintWalk_Cut(const FootprintWalk* w) { return w->cut; }
 
 APM_INLINE bool FootprintWalk_Leaf(SceneRef s, __global const BvhNode* n,
                                    FootprintWalk* w) {
@@ -256,7 +261,8 @@ APM_INLINE bool FootprintWalk_Leaf(SceneRef s, __global const BvhNode* n,
     return false;
 }
 
-APM_BVH_WALK(Footprint_Walk, FootprintWalk, FootprintWalk_Box, FootprintWalk_Leaf)
+APM_BVH_WALK(Footprint_Walk, FootprintWalk, FootprintWalk_Box, FootprintWalk_Leaf,
+             FootprintWalk_Cut)
 
 // Closest hit of the centre ray in (tmin, tmax) with derivatives, and the predicted
 // closest primitive at each offset. tmin >= 0.
@@ -305,10 +311,11 @@ typedef struct ShadowWalk {
     ShadowFootprint r;
 } ShadowWalk;
 
-APM_INLINE bool ShadowWalk_Box(__global const BvhNode* n, ShadowWalk* w) {
+APM_INLINE bool ShadowWalk_Box(__global const BvhNode* n, ShadowWalk* w, float* enter) {
     ++w->r.nodes;
-    return Box_HitBeam(n, &w->beam, w->ray.tmin, w->cut);
+    return Box_HitBeam(n, &w->beam, w->ray.tmin, w->cut, enter);
 }
+APM_INLINE float ShadowWalk_Cut(const ShadowWalk* w) { return w->cut; }
 
 APM_INLINE bool ShadowWalk_Leaf(SceneRef s, __global const BvhNode* n, ShadowWalk* w) {
     DHit unused;
@@ -327,7 +334,7 @@ APM_INLINE bool ShadowWalk_Leaf(SceneRef s, __global const BvhNode* n, ShadowWal
     return w->r.occluded && w->r.mask == w->all;
 }
 
-APM_BVH_WALK(Shadow_Walk, ShadowWalk, ShadowWalk_Box, ShadowWalk_Leaf)
+APM_BVH_WALK(Shadow_Walk, ShadowWalk, ShadowWalk_Box, ShadowWalk_Leaf, ShadowWalk_Cut)
 
 // Is the segment from -> to blocked (a hit in (tmin, (1 - APM_SHADOW_EPSILON) |to -
 // from|), as shade.cl's shadow rays: ray_offset.h), and at which offsets is it
