@@ -424,20 +424,35 @@ def test_small_sphere_missed_by_the_centre_is_found(ctx, queue, order):
           f"of {len(s.nodes)}")
 
 
+def room_with_small_spheres() -> Scene:
+    """room() and 400 small spheres (radius 0.02-0.06) in one leaf each: a BVH deep
+    enough for culling to matter, with the paper's weak case in it."""
+    s = room()
+    rng = np.random.default_rng(11)
+    for i in range(400):
+        c = rng.uniform((-1.8, 0.1, -1.8), (2.5, 2.8, 2.5))
+        s.sphere(c, rng.uniform(0.02, 0.06), 20 + i, [MAT_DIFFUSE, MAT_MIRROR][i % 2])
+    return s.finish(leaf_size=1)
+
+
 @pytest.mark.parametrize("order", ORDERS)
-def test_beam_culling_drops_no_predicted_hit(ctx, queue, room_scene, order):
+@pytest.mark.parametrize("h", [0.01, 0.2])
+@pytest.mark.parametrize("small_spheres", [False, True])
+def test_culling_drops_no_predicted_hit(ctx, queue, room_scene, order, h, small_spheres):
     """The per-offset predictions through the multi-node BVH equal those of one leaf
-    holding every primitive (no culling), on rays near edges."""
+    holding every primitive (no culling), on rays near edges. At h = 0.01 the unit
+    directions spread by ~0.02 and the nodes are tested against the beam; at h = 0.2 by
+    ~0.4, beyond APM_FOOTPRINT_WIDE (footprint.h), and each ray is tested by itself."""
+    scene = room_with_small_spheres() if small_spheres else room_scene
     rng = np.random.default_rng(5)
     n = 2000
-    h = 0.01
-    target = np.concatenate([photon_targets(room_scene, "silhouette", rng, n // 2, h),
-                             photon_targets(room_scene, "edges", rng, n // 2, h)])
+    target = np.concatenate([photon_targets(scene, "silhouette", rng, n // 2, h),
+                             photon_targets(scene, "edges", rng, n // 2, h)])
     pn = PL + _normalize(target - PL)
     inp = np.concatenate([np.broadcast_to(PL, pn.shape), pn], 1).astype(np.float32)
     results = []
-    for nodes, prims in [(room_scene.nodes, room_scene.leaf_prims),
-                         (abi.single_leaf_bvh(room_scene.leaf_prims), room_scene.leaf_prims)]:
+    for nodes, prims in [(scene.nodes, scene.leaf_prims),
+                         (abi.single_leaf_bvh(scene.leaf_prims), scene.leaf_prims)]:
         oi, bi = empty(ctx, (n, 18), np.int32)
         ot, bt = empty(ctx, (n, 8), np.float32)
         launch(probe(ctx, order).Probe_Footprint, queue, n, to_device(ctx, nodes),
@@ -450,8 +465,9 @@ def test_beam_culling_drops_no_predicted_hit(ctx, queue, room_scene, order):
     np.testing.assert_array_equal(bvh_i[:, 2:18], flat_i[:, 2:18])
     np.testing.assert_array_equal(bvh_t, flat_t)
     visited = bvh_i[:, 1].mean()
-    print(f"\n  footprint nodes visited: {visited:.1f} of {len(room_scene.nodes)} on average")
-    assert visited < len(room_scene.nodes)  # the beam does cull
+    print(f"\n  footprint nodes visited: {visited:.1f} of {len(scene.nodes)} on average")
+    # Culling at all; in the deep BVH, most of it.
+    assert visited < (0.25 if small_spheres else 1.0) * len(scene.nodes)
 
 
 # ---- Anti-aliasing ----

@@ -2,11 +2,12 @@
 // kernels include (docs/METHOD.md §2-4).
 //
 // The footprint traversal walks bvh.h's flattened BVH like Bvh_Traverse, but visits every
-// node whose box meets the beam enclosing the centre ray and the predicted neighbour
-// rays, evaluates those primitives with derivatives, and predicts the closest primitive
-// at each neighbour offset - so that an object the centre misses but a neighbour hits is
-// found. On top of it: one hop of a path with its disagreement bits (Predict_Hop), a
-// whole specular chain (Predict_Path) and the area-light tests (Predict_AreaLight).
+// node whose box the centre ray or one of the predicted neighbour rays meets (tested
+// against the beam enclosing them, or ray by ray where they spread wide), evaluates those
+// primitives with derivatives, and predicts the closest primitive at each neighbour
+// offset - so that an object the centre misses but a neighbour hits is found. On top of
+// it: one hop of a path with its disagreement bits (Predict_Hop), a whole specular chain
+// (Predict_Path) and the area-light tests (Predict_AreaLight).
 #ifndef APM_FOOTPRINT_H
 #define APM_FOOTPRINT_H
 
@@ -15,10 +16,10 @@
 #include "apm/material.h"
 #include "apm/predict.h"
 
-// Relative padding of the beam and of the distance cut-off, so that a primitive predicted
-// to be hit at an offset is not culled by round-off or by the small difference between a
-// Taylor-predicted hit and the predicted ray's exact one.
-#define APM_FOOTPRINT_PAD 0.05f
+// Relative padding of the boxes and of the distance cut-offs against round-off, so that
+// a primitive an offset's predicted ray hits is never culled: the slab test and the
+// primitive's own test round differently.
+#define APM_FOOTPRINT_PAD 1e-4f
 
 // ---- The predicted rays ----
 // Each offset's predicted ray, structure of arrays (lane k: offset k; unused lanes hold
@@ -45,58 +46,91 @@ APM_INLINE PredRays PredRays_Make(const DRay* ray, const Offsets* o) {
     return r;
 }
 
-// ---- The beam ----
-// Interval bounds of the rays' origins and unit directions, axis by axis. On axes where
-// every direction is negative the problem is mirrored (neg), so that the box test below
-// sees positive directions; on axes where directions change sign (straddle) a box is
-// entered from either side and never left.
+// ---- Culling: the beam enclosing the rays, or the rays one by one ----
+// Every primitive's prediction at an offset is that offset's predicted ray's exact hit
+// (Footprint_Prim), so a node that none of those rays (nor the centre's) meets before its
+// cut-off holds nothing that changes a result, and any test that keeps every such node
+// gives the same results. Two are used, chosen per ray:
+// - the beam: interval bounds of the rays' origins and unit directions, one box test per
+//   node, cheap while the rays stay close together (camera rays, shadow rays);
+// - the rays themselves, 8 lanes in one slab test per node, where they spread wide and
+//   the beam would meet much of the scene (after a bounce off a small sphere).
+// On axes where every direction is negative the beam is mirrored (neg), so that the box
+// test sees positive directions; on axes where directions change sign (straddle) a box
+// is entered from either side and never left.
 typedef struct Beam {
     float3 olo, ohi;     // origin interval (mirrored on neg axes)
     float3 inv_fast;     // 1 / largest direction (straddle: 1 / largest positive)
     float3 inv_slow;     // 1 / smallest direction (straddle: 1 / largest negative's size)
     int3 neg, straddle;  // -1 where set
+} Beam;
+
+// The rays one by one: unused lanes hold the centre's; with 8 offsets the centre has no
+// lane and is tested by itself.
+typedef struct RayLanes {
+    float8 ix, iy, iz;  // 1 / unit direction, kept finite (no 0 * inf in the slab test)
+    bool centre_apart;
+    float3 co, ci;  // the centre's origin and inverse direction
+} RayLanes;
+
+// Unit directions' spread (largest axis range) beyond which the rays are tested one by
+// one: the beam then meets several times the nodes its rays do.
+#define APM_FOOTPRINT_WIDE 0.25f
+
+typedef struct Packet {
+    float8 ux, uy,
+        uz;  // each offset's unit direction (the predicted rays' origins: PredRays)
     // Length of each offset's predicted direction (1 in unused lanes): a first-order
     // prediction of a unit vector is longer than 1 by up to ~|J d|^2 / 2, and plane
     // distances along it are rescaled by it so that every t is a distance.
     float8 dlen;
-} Beam;
+    bool per_ray;
+    Beam beam;       // when !per_ray
+    RayLanes lanes;  // when per_ray
+} Packet;
 
-// The centre ray and the offsets' predicted rays (predicted origin, normalised predicted
-// direction, so that t is a distance for every ray), padded.
-APM_INLINE Beam Beam_Make(const DRay* ray, const Offsets* o, const PredRays* pr) {
+APM_INLINE float8 Inverse_Finite8(float8 d) { return clamp(1.0f / d, -1e20f, 1e20f); }
+
+APM_INLINE Packet Packet_Make(const DRay* ray, const Offsets* o, const PredRays* pr) {
     int8 used = (int8)(0, 1, 2, 3, 4, 5, 6, 7) < (int8)(o->count);
     float3 dc = DVec3_Value(ray->d);
-    float8 ox = pr->ox, oy = pr->oy, oz = pr->oz;
-    float8 dx = pr->dx, dy = pr->dy, dz = pr->dz;
-    float8 il = rsqrt(fmax(dx * dx + dy * dy + dz * dz, 1e-30f));
-    float8 dlen = select((float8)(1.0f), 1.0f / il, used);
-    dx = select((float8)(dc.x), dx * il, used);
-    dy = select((float8)(dc.y), dy * il, used);
-    dz = select((float8)(dc.z), dz * il, used);
-    float3 olo = (float3)(Lanes_Min(ox), Lanes_Min(oy), Lanes_Min(oz));
-    float3 ohi = (float3)(Lanes_Max(ox), Lanes_Max(oy), Lanes_Max(oz));
-    float3 dlo = (float3)(Lanes_Min(dx), Lanes_Min(dy), Lanes_Min(dz));
-    float3 dhi = (float3)(Lanes_Max(dx), Lanes_Max(dy), Lanes_Max(dz));
-    // Rays between the offsets: linear in the offset for the origins, but normalised
-    // directions bulge by up to (spread)^2 / 8 beyond their chord.
-    float3 po = APM_FOOTPRINT_PAD * (ohi - olo) + 1e-6f * (fabs(olo) + fabs(ohi));
+    float8 il = rsqrt(fmax(pr->dx * pr->dx + pr->dy * pr->dy + pr->dz * pr->dz, 1e-30f));
+    Packet p;
+    p.ux = select((float8)(dc.x), pr->dx * il, used);
+    p.uy = select((float8)(dc.y), pr->dy * il, used);
+    p.uz = select((float8)(dc.z), pr->dz * il, used);
+    p.dlen = select((float8)(1.0f), 1.0f / il, used);
+    float3 dlo = (float3)(Lanes_Min(p.ux), Lanes_Min(p.uy), Lanes_Min(p.uz));
+    float3 dhi = (float3)(Lanes_Max(p.ux), Lanes_Max(p.uy), Lanes_Max(p.uz));
     float3 sd = dhi - dlo;
-    float spread = fmax(fmax(sd.x, sd.y), sd.z);
-    float3 pd = APM_FOOTPRINT_PAD * sd + 0.125f * spread * spread + 1e-7f;
+    p.per_ray = o->count < 8 && fmax(fmax(sd.x, sd.y), sd.z) > APM_FOOTPRINT_WIDE;
+    if (p.per_ray) {
+        p.lanes.ix = Inverse_Finite8(p.ux);
+        p.lanes.iy = Inverse_Finite8(p.uy);
+        p.lanes.iz = Inverse_Finite8(p.uz);
+        p.lanes.centre_apart = o->count >= 8;
+        p.lanes.co = DVec3_Value(ray->o);
+        p.lanes.ci = clamp(1.0f / dc, -1e20f, 1e20f);
+        return p;
+    }
+    float3 olo = (float3)(Lanes_Min(pr->ox), Lanes_Min(pr->oy), Lanes_Min(pr->oz));
+    float3 ohi = (float3)(Lanes_Max(pr->ox), Lanes_Max(pr->oy), Lanes_Max(pr->oz));
+    // Padded against round-off only: the rays between the offsets need not be inside.
+    float3 po = APM_FOOTPRINT_PAD * (ohi - olo) + 1e-6f * (fabs(olo) + fabs(ohi));
+    float3 pd = APM_FOOTPRINT_PAD * sd + 1e-7f;
     olo -= po;
     ohi += po;
     dlo -= pd;
     dhi += pd;
-    Beam b;
-    b.neg = dhi < 0.0f;
-    b.straddle = (dlo <= 0.0f) & (dhi >= 0.0f);
-    b.olo = select(olo, -ohi, b.neg);
-    b.ohi = select(ohi, -olo, b.neg);
-    float3 fast = select(dhi, -dlo, b.neg), slow = select(dlo, -dhi, b.neg);
-    b.inv_fast = 1.0f / fast;
-    b.inv_slow = select(1.0f / slow, 1.0f / -dlo, b.straddle);
-    b.dlen = dlen;
-    return b;
+    Beam* b = &p.beam;
+    b->neg = dhi < 0.0f;
+    b->straddle = (dlo <= 0.0f) & (dhi >= 0.0f);
+    b->olo = select(olo, -ohi, b->neg);
+    b->ohi = select(ohi, -olo, b->neg);
+    float3 fast = select(dhi, -dlo, b->neg), slow = select(dlo, -dhi, b->neg);
+    b->inv_fast = 1.0f / fast;
+    b->inv_slow = select(1.0f / slow, 1.0f / -dlo, b->straddle);
+    return p;
 }
 
 // Does the box meet some ray of the beam at a distance in [tmin, tmax]? Conservative: per
@@ -124,17 +158,65 @@ APM_INLINE bool Box_HitBeam(__global const BvhNode* node, const Beam* b, float t
     return enter <= leave;
 }
 
+// Lane-wise min and max by compares: one instruction each where fmin/fmax also test for
+// NaN, which the slab test below cannot produce (finite inverses).
+APM_INLINE float8 Min8(float8 a, float8 b) { return select(b, a, a < b); }
+APM_INLINE float8 Max8(float8 a, float8 b) { return select(b, a, a > b); }
+
+// Does the box, padded against round-off, meet some ray of the lanes (origins pr) at a
+// distance in [tmin, its cut-off] (cut8 per lane, cut_centre for a centre apart)?
+// *enter: the nearest such ray's entry distance.
+APM_INLINE bool Box_HitLanes(__global const BvhNode* node, const RayLanes* l,
+                             const PredRays* pr, float tmin, float8 cut8,
+                             float cut_centre, float* enter_out) {
+    float3 lo = vload3(0, node->bmin), hi = vload3(0, node->bmax);
+    float3 e = hi - lo;
+    float3 pad =
+        APM_FOOTPRINT_PAD * fmax(fmax(e.x, e.y), e.z) + 1e-6f * (fabs(lo) + fabs(hi));
+    lo -= pad;
+    hi += pad;
+    float8 x0 = (lo.x - pr->ox) * l->ix, x1 = (hi.x - pr->ox) * l->ix;
+    float8 y0 = (lo.y - pr->oy) * l->iy, y1 = (hi.y - pr->oy) * l->iy;
+    float8 z0 = (lo.z - pr->oz) * l->iz, z1 = (hi.z - pr->oz) * l->iz;
+    float8 enter =
+        Max8(Max8(Min8(x0, x1), Min8(y0, y1)), Max8(Min8(z0, z1), (float8)(tmin)));
+    float8 leave = Min8(Min8(Max8(x0, x1), Max8(y0, y1)), Min8(Max8(z0, z1), cut8));
+    float8 in = select((float8)(INFINITY), enter, enter <= leave);
+    float4 q = Min8(in, in.s45670123).lo;
+    float2 r = select(q.hi, q.lo, q.lo < q.hi);
+    float first = r.x < r.y ? r.x : r.y;
+    if (l->centre_apart) {
+        float3 c0 = (lo - l->co) * l->ci, c1 = (hi - l->co) * l->ci;
+        float3 cn = select(c1, c0, c0 < c1), cf = select(c0, c1, c0 < c1);
+        float ce = Max_DropNaN(Max_DropNaN(Max_DropNaN(tmin, cn.x), cn.y), cn.z);
+        float cl = Min_DropNaN(Min_DropNaN(Min_DropNaN(cut_centre, cf.x), cf.y), cf.z);
+        if (ce <= cl && ce < first) first = ce;
+    }
+    *enter_out = first;
+    return first < INFINITY;
+}
+
+// The node test of a walk: cut8, cut_centre its rays' cut-offs, cut the largest.
+APM_INLINE bool Box_HitPacket(__global const BvhNode* node, const Packet* p,
+                              const PredRays* pr, float tmin, float8 cut8,
+                              float cut_centre, float cut, float* enter) {
+    if (p->per_ray)
+        return Box_HitLanes(node, &p->lanes, pr, tmin, cut8, cut_centre, enter);
+    return Box_HitBeam(node, &p->beam, tmin, cut, enter);
+}
+
 // ---- Primitives on a dual ray ----
 // One primitive: returns the centre's distance (INFINITY: no hit beyond tmin, or none
 // below centre_below) and writes in *t8 the predicted distance at each offset (INFINITY:
-// predicted miss, or none below bound's lane). The terms of dual_geometry.h are predicted
-// per offset and the decision is evaluated exactly from them; dlen is Beam.dlen.
+// predicted miss, or none below bound's lane): the exact hit of the offset's predicted
+// ray (PredRays; unit directions and lengths in pk), so that culling by those rays drops
+// nothing.
 // far_root: a sphere the ray leaves inward (DRay.from_inside), whose near root is the
 // point left. The bounds are what the caller can still use (its closest distances so
 // far; a shadow test's unblocked segments), so that a plane beyond them all costs only
 // its distances. With `dual`, a centre hit gets its t, u, v with derivatives in *hit.
 APM_INLINE float Footprint_Prim(__global const Prim* p, const DRay* ray, const Offsets* o,
-                                const PredRays* pr, float8 dlen, float8 bound,
+                                const PredRays* pr, const Packet* pk, float8 bound,
                                 float centre_below, bool dual, bool far_root, float8* t8,
                                 DHit* hit) {
     float tmin = ray->tmin;
@@ -144,15 +226,19 @@ APM_INLINE float Footprint_Prim(__global const Prim* p, const DRay* ray, const O
     if (p->type == APM_PRIM_SPHERE) {
         // The root rule takes the near root only beyond near_min.
         float near_min = far_root ? INFINITY : tmin;
-        // Its terms are products of the ray's duals: predicted from their own
-        // derivatives (predicting them from the predicted rays rounds otherwise, which
-        // changed photon refinement decisions on many_spheres).
-        Dual b, c;
-        DSphere_Terms(p, ray, &b, &c);
-        float8 b8 = Dual_PredictAt(b, o), c8 = Dual_PredictAt(c, o);
+        // Each offset's terms are those of its predicted ray (unit direction), so that
+        // its hit is that ray's exact one, as for planar primitives: a first-order
+        // prediction of the terms themselves (products of the ray's duals) can report a
+        // hit far from every predicted ray, where only the enclosing beam would find it.
+        float3 ctr = F3(p->p0);
+        float8 px = pr->ox - ctr.x, py = pr->oy - ctr.y, pz = pr->oz - ctr.z;
+        float8 b8 = px * pk->ux + py * pk->uy + pz * pk->uz;
+        float8 c8 = (px * px + py * py + pz * pz) - p->e1.y;
         float8 d8 = b8 * b8 - c8;
         int8 real = d8 >= 0.0f;
-        if (any(real)) {  // a sphere whose box the beam meets often misses all of it
+        Dual b, c;
+        DSphere_Terms(p, ray, &b, &c);
+        if (any(real)) {
             float8 r8 = Sphere_Root8(b8, d8, near_min);
             *t8 = select(*t8, r8, real & (r8 > tmin) & (r8 < bound));
         }
@@ -173,8 +259,8 @@ APM_INLINE float Footprint_Prim(__global const Prim* p, const DRay* ray, const O
     float8 px = pr->ox - p0.x, py = pr->oy - p0.y, pz = pr->oz - p0.z;
     float8 den8 = pr->dx * n.x + pr->dy * n.y + pr->dz * n.z;
     float8 tp = -(px * n.x + py * n.y + pz * n.z) / den8;
-    float8 tt = tp * dlen;
-    int8 ok = (tt > tmin) & (tt < bound) & (fabs(den8) >= APM_PLANAR_MIN_COS * dlen);
+    float8 tt = tp * pk->dlen;
+    int8 ok = (tt > tmin) & (tt < bound) & (fabs(den8) >= APM_PLANAR_MIN_COS * pk->dlen);
     // The centre: the value lanes of DPlanar_Terms, the same expressions on floats.
     float3 po = oc + -p0;
     float den = dc.x * n.x + dc.y * n.y + dc.z * n.z;
@@ -220,18 +306,21 @@ typedef struct FootprintWalk {
     const DRay* ray;
     const Offsets* o;
     PredRays pr;
-    Beam beam;
+    Packet packet;
     Footprint f;
     float best;  // the centre's closest distance so far
-    // Beyond the farthest current hit of any ray of the beam nothing can be closer, once
-    // every ray has a hit.
-    float cut;
+    // Each ray's cut-off: beyond its closest hit so far nothing is closer (padded).
+    float8 cut8;
+    float cut_centre;
+    float cut;  // the largest of them
+    int8 used;
 } FootprintWalk;
 
 APM_INLINE bool FootprintWalk_Box(__global const BvhNode* n, FootprintWalk* w,
                                   float* enter) {
     ++w->f.nodes;
-    return Box_HitBeam(n, &w->beam, w->ray->tmin, w->cut, enter);
+    return Box_HitPacket(n, &w->packet, &w->pr, w->ray->tmin, w->cut8, w->cut_centre,
+                         w->cut, enter);
 }
 APM_INLINE float FootprintWalk_Cut(const FootprintWalk* w) { return w->cut; }
 
@@ -245,8 +334,8 @@ APM_INLINE bool FootprintWalk_Leaf(SceneRef s, __global const BvhNode* n,
         bool from = pi == ray->from_prim;
         if (from && !(ray->from_inside && p->type == APM_PRIM_SPHERE)) continue;
         float8 t8;
-        float tc = Footprint_Prim(p, ray, w->o, &w->pr, w->beam.dlen, w->f.t, w->best,
-                                  true, from, &t8, &w->f.hit);
+        float tc = Footprint_Prim(p, ray, w->o, &w->pr, &w->packet, w->f.t, w->best, true,
+                                  from, &t8, &w->f.hit);
         if (tc < w->best) {
             w->best = tc;
             w->f.hit.prim = pi;
@@ -256,8 +345,9 @@ APM_INLINE bool FootprintWalk_Leaf(SceneRef s, __global const BvhNode* n,
         w->f.prim = select(w->f.prim, (int8)(pi), closer);
         w->f.object = select(w->f.object, (int8)(p->object), closer);
     }
-    bool all = w->best < ray->tmax && Lanes_Max(w->f.t) < ray->tmax;
-    if (all) w->cut = fmax(w->best, Lanes_Max(w->f.t)) * (1.0f + APM_FOOTPRINT_PAD);
+    w->cut_centre = w->best * (1.0f + APM_FOOTPRINT_PAD);
+    w->cut8 = select((float8)(w->best), w->f.t, w->used) * (1.0f + APM_FOOTPRINT_PAD);
+    w->cut = fmax(Lanes_Max(w->cut8), w->cut_centre);
     return false;
 }
 
@@ -274,14 +364,15 @@ APM_INLINE Footprint Footprint_Closest(SceneRef s, const DRay* ray, const Offset
     w.f.hit.t = Dual_Const(ray->tmax);
     w.f.hit.u = w.f.hit.v = Dual_Const(0.0f);
     w.f.nodes = 0;
-    int8 used = (int8)(0, 1, 2, 3, 4, 5, 6, 7) < (int8)(o->count);
-    // Unused lanes start at distance 0: never updated, never holding back the cut-off.
-    w.f.t = select((float8)(0.0f), (float8)(ray->tmax), used);
+    w.used = (int8)(0, 1, 2, 3, 4, 5, 6, 7) < (int8)(o->count);
+    // Unused lanes start at distance 0: never updated (their rays are the centre's).
+    w.f.t = select((float8)(0.0f), (float8)(ray->tmax), w.used);
     w.f.prim = w.f.object = (int8)(-1);
     w.best = ray->tmax;
-    w.cut = ray->tmax;
+    w.cut8 = (float8)(ray->tmax);
+    w.cut_centre = w.cut = ray->tmax;
     w.pr = PredRays_Make(ray, o);
-    w.beam = Beam_Make(ray, o, &w.pr);
+    w.packet = Packet_Make(ray, o, &w.pr);
     Footprint_Walk(s, DVec3_Value(ray->d), &w);
     if (w.f.hit.prim >= 0) {
         DHit_Finish(&w.f.hit, s.prims, ray);
@@ -303,17 +394,21 @@ typedef struct ShadowWalk {
     DRay ray;
     const Offsets* o;
     PredRays pr;
-    Beam beam;
-    float cut;
-    float8 tmax8;  // each offset's segment length (0 in unused lanes)
-    uint all;      // the used offsets' bits
+    Packet packet;
+    float8 cut8;       // each ray's segment length (padded), -INFINITY once it is blocked
+    float cut_centre;  // the same for the centre
+    float cut;         // the largest of them
+    float8 tmax8;      // each offset's segment length (0 in unused lanes)
+    uint all;          // the used offsets' bits
     int8 blocked;
+    int8 unused;
     ShadowFootprint r;
 } ShadowWalk;
 
 APM_INLINE bool ShadowWalk_Box(__global const BvhNode* n, ShadowWalk* w, float* enter) {
     ++w->r.nodes;
-    return Box_HitBeam(n, &w->beam, w->ray.tmin, w->cut, enter);
+    return Box_HitPacket(n, &w->packet, &w->pr, w->ray.tmin, w->cut8, w->cut_centre,
+                         w->cut, enter);
 }
 APM_INLINE float ShadowWalk_Cut(const ShadowWalk* w) { return w->cut; }
 
@@ -325,10 +420,15 @@ APM_INLINE bool ShadowWalk_Leaf(SceneRef s, __global const BvhNode* n, ShadowWal
         float8 bound = select(w->tmax8, (float8)(-INFINITY), w->blocked);
         float below = w->r.occluded ? -INFINITY : w->ray.tmax;
         float tc = Footprint_Prim(s.prims + n->offset + i, &w->ray, w->o, &w->pr,
-                                  w->beam.dlen, bound, below, false, false, &t8, &unused);
+                                  &w->packet, bound, below, false, false, &t8, &unused);
         w->r.occluded |= tc < w->ray.tmax;
         w->blocked |= t8 < w->tmax8;
     }
+    // Unused lanes hold the centre's ray.
+    int8 done = w->blocked | (w->unused & (int8)(w->r.occluded ? -1 : 0));
+    w->cut8 = select(w->cut8, (float8)(-INFINITY), done);
+    if (w->r.occluded) w->cut_centre = -INFINITY;
+    w->cut = fmax(Lanes_Max(w->cut8), w->cut_centre);
     w->r.mask = Mask_Bits(w->blocked) & w->all;
     // Everything blocked: nothing left to disagree about.
     return w->r.occluded && w->r.mask == w->all;
@@ -360,9 +460,12 @@ APM_INLINE ShadowFootprint Footprint_Occluded(SceneRef s, DVec3 from, DVec3 to,
                      used);
     w.all = Offsets_Mask(o);
     w.blocked = (int8)(0);
-    w.cut = fmax(w.ray.tmax, Lanes_Max(w.tmax8)) * (1.0f + APM_FOOTPRINT_PAD);
+    w.unused = ~used;
+    w.cut8 = select((float8)(w.ray.tmax), w.tmax8, used) * (1.0f + APM_FOOTPRINT_PAD);
+    w.cut_centre = w.ray.tmax * (1.0f + APM_FOOTPRINT_PAD);
+    w.cut = fmax(Lanes_Max(w.cut8), w.cut_centre);
     w.pr = PredRays_Make(&w.ray, o);
-    w.beam = Beam_Make(&w.ray, o, &w.pr);
+    w.packet = Packet_Make(&w.ray, o, &w.pr);
     Shadow_Walk(s, DVec3_Value(w.ray.d), &w);
     return w.r;
 }
