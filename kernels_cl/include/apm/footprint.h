@@ -215,7 +215,7 @@ APM_INLINE bool Box_HitPacket(__global const BvhNode* node, const Packet* p,
 // point left. The bounds are what the caller can still use (its closest distances so
 // far; a shadow test's unblocked segments), so that a plane beyond them all costs only
 // its distances. With `dual`, a centre hit gets its t, u, v with derivatives in *hit.
-APM_INLINE float Footprint_Prim(__global const Prim* p, const DRay* ray, const Offsets* o,
+APM_INLINE float Footprint_Prim(__global const Prim* p, const DRay* ray,
                                 const PredRays* pr, const Packet* pk, float8 bound,
                                 float centre_below, bool dual, bool far_root, float8* t8,
                                 DHit* hit) {
@@ -334,8 +334,8 @@ APM_INLINE bool FootprintWalk_Leaf(SceneRef s, __global const BvhNode* n,
         bool from = pi == ray->from_prim;
         if (from && !(ray->from_inside && p->type == APM_PRIM_SPHERE)) continue;
         float8 t8;
-        float tc = Footprint_Prim(p, ray, w->o, &w->pr, &w->packet, w->f.t, w->best, true,
-                                  from, &t8, &w->f.hit);
+        float tc = Footprint_Prim(p, ray, &w->pr, &w->packet, w->f.t, w->best, true, from,
+                                  &t8, &w->f.hit);
         if (tc < w->best) {
             w->best = tc;
             w->f.hit.prim = pi;
@@ -419,8 +419,8 @@ APM_INLINE bool ShadowWalk_Leaf(SceneRef s, __global const BvhNode* n, ShadowWal
         // Only what can still change: unblocked segments, an unblocked centre.
         float8 bound = select(w->tmax8, (float8)(-INFINITY), w->blocked);
         float below = w->r.occluded ? -INFINITY : w->ray.tmax;
-        float tc = Footprint_Prim(s.prims + n->offset + i, &w->ray, w->o, &w->pr,
-                                  &w->packet, bound, below, false, false, &t8, &unused);
+        float tc = Footprint_Prim(s.prims + n->offset + i, &w->ray, &w->pr, &w->packet,
+                                  bound, below, false, false, &t8, &unused);
         w->r.occluded |= tc < w->ray.tmax;
         w->blocked |= t8 < w->tmax8;
     }
