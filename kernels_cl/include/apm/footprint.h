@@ -65,12 +65,11 @@ typedef struct Beam {
     int3 neg, straddle;  // -1 where set
 } Beam;
 
-// The rays one by one: unused lanes hold the centre's; with 8 offsets the centre has no
-// lane and is tested by itself.
+// The rays one by one, with fewer than 8 offsets, so that the centre's ray is in the
+// unused lanes: with 8 (shadow rays to the light's points) it would need a test of its
+// own at every node, and the beam stays cheaper.
 typedef struct RayLanes {
     float8 ix, iy, iz;  // 1 / unit direction, kept finite (no 0 * inf in the slab test)
-    bool centre_apart;
-    float3 co, ci;  // the centre's origin and inverse direction
 } RayLanes;
 
 // Unit directions' spread (largest axis range) beyond which the rays are tested one by
@@ -78,8 +77,8 @@ typedef struct RayLanes {
 #define APM_FOOTPRINT_WIDE 0.25f
 
 typedef struct Packet {
-    float8 ux, uy,
-        uz;  // each offset's unit direction (the predicted rays' origins: PredRays)
+    // Each offset's unit direction (its origin: PredRays).
+    float8 ux, uy, uz;
     // Length of each offset's predicted direction (1 in unused lanes): a first-order
     // prediction of a unit vector is longer than 1 by up to ~|J d|^2 / 2, and plane
     // distances along it are rescaled by it so that every t is a distance.
@@ -108,9 +107,6 @@ APM_INLINE Packet Packet_Make(const DRay* ray, const Offsets* o, const PredRays*
         p.lanes.ix = Inverse_Finite8(p.ux);
         p.lanes.iy = Inverse_Finite8(p.uy);
         p.lanes.iz = Inverse_Finite8(p.uz);
-        p.lanes.centre_apart = o->count >= 8;
-        p.lanes.co = DVec3_Value(ray->o);
-        p.lanes.ci = clamp(1.0f / dc, -1e20f, 1e20f);
         return p;
     }
     float3 olo = (float3)(Lanes_Min(pr->ox), Lanes_Min(pr->oy), Lanes_Min(pr->oz));
@@ -164,11 +160,10 @@ APM_INLINE float8 Min8(float8 a, float8 b) { return select(b, a, a < b); }
 APM_INLINE float8 Max8(float8 a, float8 b) { return select(b, a, a > b); }
 
 // Does the box, padded against round-off, meet some ray of the lanes (origins pr) at a
-// distance in [tmin, its cut-off] (cut8 per lane, cut_centre for a centre apart)?
-// *enter: the nearest such ray's entry distance.
+// distance in [tmin, its cut-off cut8]? *enter: the nearest such ray's entry distance.
 APM_INLINE bool Box_HitLanes(__global const BvhNode* node, const RayLanes* l,
                              const PredRays* pr, float tmin, float8 cut8,
-                             float cut_centre, float* enter_out) {
+                             float* enter_out) {
     float3 lo = vload3(0, node->bmin), hi = vload3(0, node->bmax);
     float3 e = hi - lo;
     float3 pad =
@@ -185,23 +180,16 @@ APM_INLINE bool Box_HitLanes(__global const BvhNode* node, const RayLanes* l,
     float4 q = Min8(in, in.s45670123).lo;
     float2 r = select(q.hi, q.lo, q.lo < q.hi);
     float first = r.x < r.y ? r.x : r.y;
-    if (l->centre_apart) {
-        float3 c0 = (lo - l->co) * l->ci, c1 = (hi - l->co) * l->ci;
-        float3 cn = select(c1, c0, c0 < c1), cf = select(c0, c1, c0 < c1);
-        float ce = Max_DropNaN(Max_DropNaN(Max_DropNaN(tmin, cn.x), cn.y), cn.z);
-        float cl = Min_DropNaN(Min_DropNaN(Min_DropNaN(cut_centre, cf.x), cf.y), cf.z);
-        if (ce <= cl && ce < first) first = ce;
-    }
     *enter_out = first;
     return first < INFINITY;
 }
 
-// The node test of a walk: cut8, cut_centre its rays' cut-offs, cut the largest.
+// The node test of a walk: cut8 its rays' cut-offs, cut the largest of them and the
+// centre's.
 APM_INLINE bool Box_HitPacket(__global const BvhNode* node, const Packet* p,
-                              const PredRays* pr, float tmin, float8 cut8,
-                              float cut_centre, float cut, float* enter) {
-    if (p->per_ray)
-        return Box_HitLanes(node, &p->lanes, pr, tmin, cut8, cut_centre, enter);
+                              const PredRays* pr, float tmin, float8 cut8, float cut,
+                              float* enter) {
+    if (p->per_ray) return Box_HitLanes(node, &p->lanes, pr, tmin, cut8, enter);
     return Box_HitBeam(node, &p->beam, tmin, cut, enter);
 }
 
@@ -311,16 +299,14 @@ typedef struct FootprintWalk {
     float best;  // the centre's closest distance so far
     // Each ray's cut-off: beyond its closest hit so far nothing is closer (padded).
     float8 cut8;
-    float cut_centre;
-    float cut;  // the largest of them
+    float cut;  // the largest of them and the centre's
     int8 used;
 } FootprintWalk;
 
 APM_INLINE bool FootprintWalk_Box(__global const BvhNode* n, FootprintWalk* w,
                                   float* enter) {
     ++w->f.nodes;
-    return Box_HitPacket(n, &w->packet, &w->pr, w->ray->tmin, w->cut8, w->cut_centre,
-                         w->cut, enter);
+    return Box_HitPacket(n, &w->packet, &w->pr, w->ray->tmin, w->cut8, w->cut, enter);
 }
 APM_INLINE float FootprintWalk_Cut(const FootprintWalk* w) { return w->cut; }
 
@@ -345,9 +331,9 @@ APM_INLINE bool FootprintWalk_Leaf(SceneRef s, __global const BvhNode* n,
         w->f.prim = select(w->f.prim, (int8)(pi), closer);
         w->f.object = select(w->f.object, (int8)(p->object), closer);
     }
-    w->cut_centre = w->best * (1.0f + APM_FOOTPRINT_PAD);
+    float cut_centre = w->best * (1.0f + APM_FOOTPRINT_PAD);
     w->cut8 = select((float8)(w->best), w->f.t, w->used) * (1.0f + APM_FOOTPRINT_PAD);
-    w->cut = fmax(Lanes_Max(w->cut8), w->cut_centre);
+    w->cut = fmax(Lanes_Max(w->cut8), cut_centre);
     return false;
 }
 
@@ -370,7 +356,7 @@ APM_INLINE Footprint Footprint_Closest(SceneRef s, const DRay* ray, const Offset
     w.f.prim = w.f.object = (int8)(-1);
     w.best = ray->tmax;
     w.cut8 = (float8)(ray->tmax);
-    w.cut_centre = w.cut = ray->tmax;
+    w.cut = ray->tmax;
     w.pr = PredRays_Make(ray, o);
     w.packet = Packet_Make(ray, o, &w.pr);
     Footprint_Walk(s, DVec3_Value(ray->d), &w);
@@ -395,11 +381,10 @@ typedef struct ShadowWalk {
     const Offsets* o;
     PredRays pr;
     Packet packet;
-    float8 cut8;       // each ray's segment length (padded), -INFINITY once it is blocked
-    float cut_centre;  // the same for the centre
-    float cut;         // the largest of them
-    float8 tmax8;      // each offset's segment length (0 in unused lanes)
-    uint all;          // the used offsets' bits
+    float8 cut8;   // each ray's segment length (padded), -INFINITY once it is blocked
+    float cut;     // the largest of them and the centre's
+    float8 tmax8;  // each offset's segment length (0 in unused lanes)
+    uint all;      // the used offsets' bits
     int8 blocked;
     int8 unused;
     ShadowFootprint r;
@@ -407,8 +392,7 @@ typedef struct ShadowWalk {
 
 APM_INLINE bool ShadowWalk_Box(__global const BvhNode* n, ShadowWalk* w, float* enter) {
     ++w->r.nodes;
-    return Box_HitPacket(n, &w->packet, &w->pr, w->ray.tmin, w->cut8, w->cut_centre,
-                         w->cut, enter);
+    return Box_HitPacket(n, &w->packet, &w->pr, w->ray.tmin, w->cut8, w->cut, enter);
 }
 APM_INLINE float ShadowWalk_Cut(const ShadowWalk* w) { return w->cut; }
 
@@ -427,8 +411,9 @@ APM_INLINE bool ShadowWalk_Leaf(SceneRef s, __global const BvhNode* n, ShadowWal
     // Unused lanes hold the centre's ray.
     int8 done = w->blocked | (w->unused & (int8)(w->r.occluded ? -1 : 0));
     w->cut8 = select(w->cut8, (float8)(-INFINITY), done);
-    if (w->r.occluded) w->cut_centre = -INFINITY;
-    w->cut = fmax(Lanes_Max(w->cut8), w->cut_centre);
+    float cut_centre =
+        w->r.occluded ? -INFINITY : w->ray.tmax * (1.0f + APM_FOOTPRINT_PAD);
+    w->cut = fmax(Lanes_Max(w->cut8), cut_centre);
     w->r.mask = Mask_Bits(w->blocked) & w->all;
     // Everything blocked: nothing left to disagree about.
     return w->r.occluded && w->r.mask == w->all;
@@ -462,8 +447,7 @@ APM_INLINE ShadowFootprint Footprint_Occluded(SceneRef s, DVec3 from, DVec3 to,
     w.blocked = (int8)(0);
     w.unused = ~used;
     w.cut8 = select((float8)(w.ray.tmax), w.tmax8, used) * (1.0f + APM_FOOTPRINT_PAD);
-    w.cut_centre = w.ray.tmax * (1.0f + APM_FOOTPRINT_PAD);
-    w.cut = fmax(Lanes_Max(w.cut8), w.cut_centre);
+    w.cut = fmax(Lanes_Max(w.cut8), w.ray.tmax * (1.0f + APM_FOOTPRINT_PAD));
     w.pr = PredRays_Make(&w.ray, o);
     w.packet = Packet_Make(&w.ray, o, &w.pr);
     Shadow_Walk(s, DVec3_Value(w.ray.d), &w);
