@@ -23,10 +23,12 @@ typedef struct SceneRef {
 // st)`, the distance beyond which nothing can be found any more, which only Leaf
 // lowers. As Bvh_Traverse below: both children's boxes are tested at their parent, a
 // missed child is never pushed, and a pushed child whose entry lies beyond the cut-off
-// by the time it is popped is dropped without loading it. That is the test at the pop
-// itself: a box entered at e that passed with an earlier cut-off c' >= c passes with c
-// exactly when e <= c. The footprint traversals (footprint.h) are instances with their
-// own always-inline callbacks, so each is compiled as if written out by hand.
+// by the time it is popped is dropped without loading it. For one ray that is the test
+// at the pop itself: a box entered at e that passed with an earlier cut-off c' >= c
+// passes with c exactly when e <= c. For several rays tested at once, *enter is the
+// nearest one's entry and Cut the largest cut-off, which keeps every node that one of
+// them still needs. The footprint traversals (footprint.h) are instances with their own
+// always-inline callbacks, so each is compiled as if written out by hand.
 #define APM_BVH_WALK(Name, State, Box, Leaf, Cut)                    \
     APM_INLINE void Name(SceneRef s, float3 dir, State* st) {        \
         int dir_neg[3] = {dir.x < 0.0f, dir.y < 0.0f, dir.z < 0.0f}; \
