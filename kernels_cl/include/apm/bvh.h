@@ -21,14 +21,15 @@ typedef struct SceneRef {
 // (and at which distance), at an entered leaf calls `bool Leaf(SceneRef s, __global const
 // BvhNode* n, State* st)` and stops when that returns true, and reads `float Cut(State*
 // st)`, the distance beyond which nothing can be found any more, which only Leaf
-// lowers. As Bvh_Traverse below: both children's boxes are tested at their parent, a
-// missed child is never pushed, and a pushed child whose entry lies beyond the cut-off
+// lowers. Both children's boxes are tested at their parent, a missed child is never
+// pushed, and a pushed child whose entry lies beyond the cut-off
 // by the time it is popped is dropped without loading it. For one ray that is the test
 // at the pop itself: a box entered at e that passed with an earlier cut-off c' >= c
 // passes with c exactly when e <= c. For several rays tested at once, *enter is the
 // nearest one's entry and Cut the largest cut-off, which keeps every node that one of
-// them still needs. The footprint traversals (footprint.h) are instances with their own
-// always-inline callbacks, so each is compiled as if written out by hand.
+// them still needs. Plain rays (Bvh_Traverse below) and the footprint traversals
+// (footprint.h) are instances with their own always-inline callbacks, so each is
+// compiled as if written out by hand.
 #define APM_BVH_WALK(Name, State, Box, Leaf, Cut)                    \
     APM_INLINE void Name(SceneRef s, float3 dir, State* st) {        \
         int dir_neg[3] = {dir.x < 0.0f, dir.y < 0.0f, dir.z < 0.0f}; \
@@ -73,11 +74,9 @@ typedef struct SceneRef {
     }
 
 // ---- Plain rays: closest hit, or any hit (shadow rays) ----
-// The walk of APM_BVH_WALK written out for one ray (docs/PERFORMANCE.md, "Ray rates"),
-// the first to have that loop: the same order and culling, so the hits are those of
-// an APM_BVH_WALK instance bit for bit, ties included
-// (Traversal.SameHitsAsTheGenericWalkBitForBit, against tests/kernels_cl/trace_rays.cl's
-// walk with fmin/fmax).
+// An APM_BVH_WALK instance with its own slab test (docs/PERFORMANCE.md, "Ray rates"):
+// the hits are those of tests/kernels_cl/trace_rays.cl's walk with fmin/fmax bit for
+// bit, ties included (Traversal.SameHitsAsTheGenericWalkBitForBit).
 
 // The slab test, cheaper than with fmin/fmax and with the same results. Each axis's entry
 // and exit planes are picked by the direction's sign (`neg`: all bits set where inv_d <
@@ -126,58 +125,39 @@ APM_INLINE bool Ray_Leaf(SceneRef s, __global const BvhNode* n, const Ray* ray,
     return false;
 }
 
+// A plain ray's walk state: the slab test's per-ray terms and the closest hit so far.
+typedef struct PlainWalk {
+    const Ray* ray;
+    float3 inv_d;
+    int4 neg;
+    bool parallel, any_hit;
+    Hit hit;  // hit.t bounds the search
+} PlainWalk;
+
+APM_INLINE bool PlainWalk_Box(__global const BvhNode* n, PlainWalk* w, float* enter) {
+    return Box_Enter(n, w->ray->o, w->inv_d, w->neg, w->parallel, w->ray->tmin, w->hit.t,
+                     enter);
+}
+APM_INLINE bool PlainWalk_Leaf(SceneRef s, __global const BvhNode* n, PlainWalk* w) {
+    return Ray_Leaf(s, n, w->ray, w->any_hit, &w->hit);
+}
+APM_INLINE float PlainWalk_Cut(const PlainWalk* w) { return w->hit.t; }
+
+APM_BVH_WALK(Plain_Walk, PlainWalk, PlainWalk_Box, PlainWalk_Leaf, PlainWalk_Cut)
+
 // Closest hit in (ray.tmin, ray.tmax); `any_hit` returns at the first one (shadow rays).
 APM_INLINE Hit Bvh_Traverse(SceneRef s, const Ray* ray, bool any_hit) {
-    Hit hit;
-    hit.t = ray->tmax;
-    hit.prim = -1;
-    hit.u = hit.v = 0.0f;
-    const float3 o = ray->o, inv_d = 1.0f / ray->d;
-    const float tmin = ray->tmin;
-    const int dir_neg[3] = {ray->d.x < 0.0f, ray->d.y < 0.0f, ray->d.z < 0.0f};
-    const int4 neg = isless((float4)(inv_d, 0.0f), (float4)(0.0f));
-    const bool parallel = any(isinf(inv_d));
-    int stack[APM_BVH_STACK];
-    float stack_t[APM_BVH_STACK];
-    int sp = 0, node = 0;
-    float enter;
-    if (!Box_Enter(s.nodes, o, inv_d, neg, parallel, tmin, hit.t, &enter)) return hit;
-    while (true) {
-        __global const BvhNode* n = s.nodes + node;
-        int count = n->count;
-        if (count > 0) {
-            if (Ray_Leaf(s, n, ray, any_hit, &hit)) return hit;
-        } else {
-            int near = node + 1, far = n->offset;
-            if (dir_neg[-count - 1]) {
-                near = far;
-                far = node + 1;
-            }
-            float t_near, t_far;
-            bool hit_near =
-                Box_Enter(s.nodes + near, o, inv_d, neg, parallel, tmin, hit.t, &t_near);
-            bool hit_far =
-                Box_Enter(s.nodes + far, o, inv_d, neg, parallel, tmin, hit.t, &t_far);
-            if (hit_near) {
-                if (hit_far) {
-                    stack[sp] = far;
-                    stack_t[sp++] = t_far;
-                }
-                node = near;
-                continue;
-            }
-            if (hit_far) {
-                node = far;
-                continue;
-            }
-        }
-        // Pop the next child whose box the ray enters before the closest hit so far.
-        do {
-            if (sp == 0) return hit;
-            --sp;
-        } while (stack_t[sp] > hit.t);
-        node = stack[sp];
-    }
+    PlainWalk w;
+    w.ray = ray;
+    w.inv_d = 1.0f / ray->d;
+    w.neg = isless((float4)(w.inv_d, 0.0f), (float4)(0.0f));
+    w.parallel = any(isinf(w.inv_d));
+    w.any_hit = any_hit;
+    w.hit.t = ray->tmax;
+    w.hit.prim = -1;
+    w.hit.u = w.hit.v = 0.0f;
+    Plain_Walk(s, ray->d, &w);
+    return w.hit;
 }
 
 // ---- A closest hit as shading sees it ----
