@@ -110,22 +110,32 @@ APM_INLINE void DOnb_Build(DVec3 n, DVec3* t, DVec3* b) {
     *b = DVec3_Make(c, Dual_AddF(Dual_Mul(Dual_Sqr(n.y), a), s), -n.y);
 }
 
-// One work-item per (record, ray). A record is the camera ray through image point
-// points[i] (pixels), with derivatives with respect to it, to its first hit; when that
-// hit is diffuse or glossy, its gather rays leave it in a frame that follows the hit's
-// dual normal, and a ray that reaches a diffuse point without a specular bounce
-// returns that point's derivatives (the translational and rotational parts together).
-// Rays through mirrors or glass return zero derivatives. Ray 0 writes the record's
-// primary hit (material -1: not diffuse or glossy, no record).
-__kernel void Gather_Records(__global const BvhNode* nodes, __global const Prim* prims,
-                             __global const Material* materials,
-                             __global const Camera* camera, GatherParams params,
-                             __global const float* points, __global HitRecord* primaries,
-                             __global GatherDualHit* out, __global volatile int* rays) {
-    const int per_point = params.rays_x * params.rays_y;
-    const int gid = get_global_id(0);
-    if (gid >= params.num_points * per_point) return;
-    const int k = gid % per_point, i = gid / per_point;
+// A DVec3 from its value and its first derivatives in the two seed variables (the
+// pixel's x and y); higher terms zero. The gather's outputs read first derivatives only,
+// which no higher term feeds.
+APM_INLINE DVec3 DVec3_FromGradient(Float3 v, Float3 dpx, Float3 dpy) {
+    DVec3 r = DVec3_Const(F3(v));
+    r.x.s1 = dpx.x;
+    r.y.s1 = dpx.y;
+    r.z.s1 = dpx.z;
+    r.x.s2 = dpy.x;
+    r.y.s2 = dpy.y;
+    r.z.s2 = dpy.z;
+    return r;
+}
+
+// One work-item per record. A record is the camera ray through image point points[i]
+// (pixels), with derivatives with respect to it, to its first hit; when that hit is
+// diffuse or glossy it writes the hit as the record's frame (frames[i]) and as its
+// primary (primaries[i]; material -1: not diffuse or glossy, no record). Traced once
+// here, not once per gather ray.
+__kernel void Gather_RecordFrames(
+    __global const BvhNode* nodes, __global const Prim* prims,
+    __global const Material* materials, __global const Camera* camera,
+    GatherParams params, __global const float* points, __global HitRecord* primaries,
+    __global GatherFrame* frames, __global volatile int* rays) {
+    const int i = get_global_id(0);
+    if (i >= params.num_points) return;
     const float px = points[2 * i], py = points[2 * i + 1];
     SceneRef s = {nodes, prims};
     DRay eye = DRay_Camera(camera, px, py);
@@ -137,28 +147,69 @@ __kernel void Gather_Records(__global const BvhNode* nodes, __global const Prim*
               !Material_IsSpecular(materials[prims[h.prim].material].type) &&
               materials[prims[h.prim].material].type != APM_MAT_EMITTER &&
               DPrim_Intersect(prims + h.prim, &eye, INFINITY, &dh.t, &dh.u, &dh.v);
-    GatherDualHit o;
-    o.position = o.normal = o.weight = o.dx_dpx = o.dx_dpy = ToFloat3((float3)(0.0f));
-    o.material = -1;
-    o.pad0 = o.pad1 = o.pad2 = o.pad3 = 0;
-    int traced = 1;
+    GatherFrame f;
+    f.x = f.x_dpx = f.x_dpy = f.n = f.n_dpx = f.n_dpy = f.surface = f.error =
+        ToFloat3((float3)(0.0f));
+    f.prim = -1;
+    f.pad0 = f.pad1 = f.pad2 = f.pad3 = f.pad4 = f.pad5 = f.pad6 = 0;
+    HitRecord pr;
+    pr.position = pr.normal = pr.weight = pr.wo = ToFloat3((float3)(0.0f));
+    pr.material = -1;
+    pr.pixel = -1;
+    pr.sample = 0;
+    pr.pad = 0;
     if (ok) {
         DHit_Finish(&dh, prims, &eye);
         bool front;
         DVec3 n = DHit_FacingNormal(&dh, &eye, &front);
         float3 x = DVec3_Value(dh.x), nv = DVec3_Value(n);
-        if (k == 0) {
-            HitRecord pr;
-            pr.position = ToFloat3(x);
-            pr.material = prims[h.prim].material;
-            pr.normal = ToFloat3(nv);
-            pr.pixel = (int)py * camera->width + (int)px;
-            pr.weight = ToFloat3((float3)(1.0f));
-            pr.sample = 0;
-            pr.wo = ToFloat3(-DVec3_Value(eye.d));
-            pr.pad = 0;
-            primaries[i] = pr;
-        }
+        pr.position = ToFloat3(x);
+        pr.material = prims[h.prim].material;
+        pr.normal = ToFloat3(nv);
+        pr.pixel = (int)py * camera->width + (int)px;
+        pr.weight = ToFloat3((float3)(1.0f));
+        pr.wo = ToFloat3(-DVec3_Value(eye.d));
+        f.prim = h.prim;
+        f.x = ToFloat3(x);
+        f.x_dpx = ToFloat3((float3)(dh.x.x.s1, dh.x.y.s1, dh.x.z.s1));
+        f.x_dpy = ToFloat3((float3)(dh.x.x.s2, dh.x.y.s2, dh.x.z.s2));
+        f.n = ToFloat3(nv);
+        f.n_dpx = ToFloat3((float3)(n.x.s1, n.y.s1, n.z.s1));
+        f.n_dpy = ToFloat3((float3)(n.x.s2, n.y.s2, n.z.s2));
+        float3 err;
+        f.surface =
+            ToFloat3(Prim_HitPoint(prims + h.prim, r.o + h.t * r.d, h.u, h.v, &err));
+        f.error = ToFloat3(err);
+    }
+    primaries[i] = pr;
+    frames[i] = f;
+    atomic_add(rays, 1);
+}
+
+// One work-item per (record, ray): ray k of record i is work-item i * rays + k. Its
+// gather ray leaves the record's frame (Gather_RecordFrames) in a frame that follows the
+// hit's dual normal, and a ray that reaches a diffuse point without a specular bounce
+// returns that point's derivatives (the translational and rotational parts together).
+// Rays through mirrors or glass return zero derivatives, and a record with no frame
+// returns misses.
+__kernel void Gather_Records(__global const BvhNode* nodes, __global const Prim* prims,
+                             __global const Material* materials, GatherParams params,
+                             __global const GatherFrame* frames,
+                             __global GatherDualHit* out, __global volatile int* rays) {
+    const int per_point = params.rays_x * params.rays_y;
+    const int gid = get_global_id(0);
+    if (gid >= params.num_points * per_point) return;
+    const int k = gid % per_point, i = gid / per_point;
+    SceneRef s = {nodes, prims};
+    const GatherFrame f = frames[i];
+    GatherDualHit o;
+    o.position = o.normal = o.weight = o.dx_dpx = o.dx_dpy = ToFloat3((float3)(0.0f));
+    o.material = -1;
+    o.pad0 = o.pad1 = o.pad2 = o.pad3 = 0;
+    if (f.prim >= 0) {
+        DVec3 n = DVec3_FromGradient(f.n, f.n_dpx, f.n_dpy);
+        DVec3 xd = DVec3_FromGradient(f.x, f.x_dpx, f.x_dpy);
+        float3 x = F3(f.x), nv = F3(f.n);
         // Every record of a pass draws the same jitter for its ray k, so that the Monte
         // Carlo error of neighbouring records is correlated: their difference, which the
         // cache's placement compares, is the irradiance's change and not noise.
@@ -170,16 +221,14 @@ __kernel void Gather_Records(__global const BvhNode* nodes, __global const Prim*
         DRay_FromNowhere(&g);  // DPrim_Intersect below, not a footprint traversal
         g.d = DVec3_Normalize(DVec3_Add(
             DVec3_Add(DVec3_Scale(t, l.x), DVec3_Scale(b, l.y)), DVec3_Scale(n, l.z)));
-        float3 err;
-        float3 xr = Prim_HitPoint(prims + h.prim, r.o + h.t * r.d, h.u, h.v, &err);
         Ray gv =
-            Gather_Ray(Offset_RayOrigin(xr, err, nv, DVec3_Value(g.d)), DVec3_Value(g.d));
+            Gather_Ray(Offset_RayOrigin(F3(f.surface), F3(f.error), nv, DVec3_Value(g.d)),
+                       DVec3_Value(g.d));
         // The offset moves the value only: the derivatives stay the hit point's.
-        g.o = DVec3_AddF(dh.x, gv.o - x);
+        g.o = DVec3_AddF(xd, gv.o - x);
         g.tmin = gv.tmin;
         g.tmax = INFINITY;
-        int prim;
-        traced = 0;
+        int prim, traced = 0;
         GatherHit gh = Gather_Follow(s, materials, params, gv, &rng, &traced, &prim);
         o.position = gh.position;
         o.material = gh.material;
@@ -191,15 +240,7 @@ __kernel void Gather_Records(__global const BvhNode* nodes, __global const Prim*
             o.dx_dpx = ToFloat3((float3)(xg.x.s1, xg.y.s1, xg.z.s1));
             o.dx_dpy = ToFloat3((float3)(xg.x.s2, xg.y.s2, xg.z.s2));
         }
-    } else if (k == 0) {
-        HitRecord pr;
-        pr.position = pr.normal = pr.weight = pr.wo = ToFloat3((float3)(0.0f));
-        pr.material = -1;
-        pr.pixel = -1;
-        pr.sample = 0;
-        pr.pad = 0;
-        primaries[i] = pr;
+        atomic_add(rays, traced);
     }
-    atomic_add(rays, traced);
     out[gid] = o;
 }

@@ -105,8 +105,8 @@ TEST(Abi, HostAndDeviceAgreeOnEveryFieldAndConstant) {
     EXPECT_EQ(
         mismatches(device_view(cl, cl.build(test_kernels::sources(), "abi_probe.cl"))),
         std::vector<std::string>{});
-    // The table covers every struct (12, each with its fields) and constant of abi.h.
-    EXPECT_GE(host_view().layout.size(), 12u + 2 * 100u);
+    // The table covers every struct (13, each with its fields) and constant of abi.h.
+    EXPECT_GE(host_view().layout.size(), 13u + 2 * 100u);
     EXPECT_GE(host_view().ints.size(), 20u);
 }
 

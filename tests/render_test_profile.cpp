@@ -70,6 +70,7 @@ const std::map<std::string, std::set<std::string>> kKernelStages = {
     // The irradiance cache is built in the maps stage, the other gathers per tile.
     {"Gather_Trace", {"irradiance_cache", "indirect"}},
     {"Gather_Records", {"irradiance_cache", "indirect"}},
+    {"Gather_RecordFrames", {"irradiance_cache", "indirect"}},
 };
 
 // One profiled render in `mode` (extra arguments after), checked whole.

@@ -14,6 +14,22 @@ constexpr size_t kRaysPerLaunch = size_t{1} << 18;
 
 Vec3 vec(const abi::Float3& v) { return Vec3(v.x, v.y, v.z); }
 
+// A launch's count of rays traced (the kernels' last argument, added to atomically).
+struct RayCounter {
+    explicit RayCounter(ClContext& cl)
+        : cl(cl),
+          buffer(cl.context(), CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sizeof(int),
+                 &zero) {}
+    int read() {
+        int traced = 0;
+        cl.queue().enqueueReadBuffer(buffer, CL_TRUE, 0, sizeof(int), &traced);
+        return traced;
+    }
+    ClContext& cl;
+    int zero = 0;
+    cl::Buffer buffer;
+};
+
 // Ward's R_i from the sum of 1/distance over a point's gather rays; rays that escape
 // count as infinitely far.
 float harmonic_mean(size_t rays, float inverse_distances) {
@@ -28,6 +44,7 @@ FinalGather::FinalGather(const RenderContext& c)
       estimate_(c.plan.estimate) {
     cl::Program program = c.cl.build("final_gather.cl", c.plan.kernel_options);
     trace_ = cl::Kernel(program, "Gather_Trace");
+    frames_ = cl::Kernel(program, "Gather_RecordFrames");
     dual_ = cl::Kernel(program, "Gather_Records");
     params_.rays_x = c.plan.final_gather.rays_x;
     params_.rays_y = c.plan.final_gather.rays_y;
@@ -60,33 +77,29 @@ FinalGather::Rays FinalGather::rays_per_sample(int samples) const {
     return {share(params_.rays_x), share(params_.rays_y)};
 }
 
-// Runs `kernel` over points * rays work-items; its last three arguments are
-// (primaries,) the hits and the ray counter.
-template <class Hit, class Kernel>
-std::vector<Hit> FinalGather::launch(Kernel& kernel, size_t points, Rays rays,
-                                     const cl::Buffer& in,
-                                     const cl::Buffer* primaries) const {
+abi::GatherParams FinalGather::launch_params(size_t points, Rays rays) const {
     abi::GatherParams p = params_;
     p.num_points = static_cast<int>(points);
     p.rays_x = rays.x;
     p.rays_y = rays.y;
+    return p;
+}
+
+// Runs `kernel` over points * rays work-items, reading `in` (the points, or the records'
+// frames): its arguments are the scene's, the parameters, `in`, the hits and the ray
+// counter.
+template <class Hit, class Kernel>
+std::vector<Hit> FinalGather::launch(Kernel& kernel, size_t points, Rays rays,
+                                     const cl::Buffer& in) const {
     const size_t n = points * static_cast<size_t>(rays.count());
     cl::Buffer out(cl_.context(), CL_MEM_WRITE_ONLY, n * sizeof(Hit));
-    int zero = 0;
-    cl::Buffer counter(cl_.context(), CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR,
-                       sizeof(int), &zero);
-    if (primaries)
-        set_args(kernel, device_.nodes, device_.prims, device_.materials, device_.camera,
-                 p, in, *primaries, out, counter);
-    else
-        set_args(kernel, device_.nodes, device_.prims, device_.materials, p, in, out,
-                 counter);
+    RayCounter counter(cl_);
+    set_args(kernel, device_.nodes, device_.prims, device_.materials,
+             launch_params(points, rays), in, out, counter.buffer);
     cl_.launch(kernel, global_range(n));
     std::vector<Hit> hits;
     read_back(cl_, out, hits, n);
-    int traced = 0;
-    cl_.queue().enqueueReadBuffer(counter, CL_TRUE, 0, sizeof(int), &traced);
-    rays_ += traced;
+    rays_ += counter.read();
     return hits;
 }
 
@@ -101,8 +114,7 @@ std::vector<Vec3> FinalGather::gather(const std::vector<abi::HitRecord>& points,
         const size_t count = std::min(chunk, points.size() - first);
         const std::vector<abi::HitRecord> part(points.begin() + first,
                                                points.begin() + first + count);
-        const auto hits =
-            launch<abi::GatherHit>(trace_, count, rays, upload(cl_, part), nullptr);
+        const auto hits = launch<abi::GatherHit>(trace_, count, rays, upload(cl_, part));
         std::vector<int> misses(count, 0);
         pool.ranges(static_cast<int>(count), [&](int b, int end) {
             // Ray-major over the chunk: ray k of neighbouring points leaves in the same
@@ -151,10 +163,18 @@ std::vector<GatherRecord> FinalGather::records(const std::vector<float>& xy,
         const size_t count = std::min(chunk, total - first);
         const std::vector<float> part(xy.begin() + 2 * first,
                                       xy.begin() + 2 * (first + count));
+        // Each record's camera hit once, then its gather rays from it.
         cl::Buffer primaries(cl_.context(), CL_MEM_WRITE_ONLY,
                              count * sizeof(abi::HitRecord));
-        const auto hits = launch<abi::GatherDualHit>(dual_, count, rays(),
-                                                     upload(cl_, part), &primaries);
+        cl::Buffer frames(cl_.context(), CL_MEM_READ_WRITE,
+                          count * sizeof(abi::GatherFrame));
+        RayCounter counter(cl_);
+        const cl::Buffer in = upload(cl_, part);  // alive until the kernel has run
+        set_args(frames_, device_.nodes, device_.prims, device_.materials, device_.camera,
+                 launch_params(count, rays()), in, primaries, frames, counter.buffer);
+        cl_.launch(frames_, global_range(count));
+        rays_ += counter.read();
+        const auto hits = launch<abi::GatherDualHit>(dual_, count, rays(), frames);
         std::vector<abi::HitRecord> prim;
         read_back(cl_, primaries, prim, count);
         pool.ranges(static_cast<int>(count), [&](int b, int end) {

@@ -71,15 +71,16 @@ class FinalGather {
     // radius does not remove (docs/METHOD.md, "Progressive passes").
     bool lookup_records() const { return !(estimate_.fixed_radius > 0); }
 
+    abi::GatherParams launch_params(size_t points, Rays rays) const;
     template <class Hit, class Kernel>
     std::vector<Hit> launch(Kernel& kernel, size_t points, Rays rays,
-                            const cl::Buffer& in, const cl::Buffer* primaries) const;
+                            const cl::Buffer& in) const;
 
     ClContext& cl_;
     const DeviceScene& device_;
     std::vector<abi::Material> materials_;
     EstimateSettings estimate_;
-    mutable cl::Kernel trace_, dual_;
+    mutable cl::Kernel trace_, frames_, dual_;
     abi::GatherParams params_{};
     int record_stride_ = 4;
     bool cache_ = false;  // final_gather.cache: records() reads the smooth field

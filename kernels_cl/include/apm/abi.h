@@ -278,6 +278,29 @@ typedef struct GatherDualHit {
     int pad3;
 } GatherDualHit;
 
+// A cache record's camera hit, traced once for all its gather rays (Gather_RecordFrames
+// writes it, Gather_Records reads it): the hit point and its facing normal with their
+// first derivatives with respect to the image-plane position, and the surface point the
+// gather rays leave from with its rounding error (ray_offset.h). prim -1: no record.
+typedef struct GatherFrame {
+    Float3 x;  // the hit point (the dual hit's value)
+    int prim;
+    Float3 x_dpx;  // d x / d (image x), pixels
+    int pad0;
+    Float3 x_dpy;
+    int pad1;
+    Float3 n;  // the facing normal
+    int pad2;
+    Float3 n_dpx;
+    int pad3;
+    Float3 n_dpy;
+    int pad4;
+    Float3 surface;  // the hit recomputed from the primitive (Prim_HitPoint)
+    int pad5;
+    Float3 error;  // its rounding error bound
+    int pad6;
+} GatherFrame;
+
 #if !APM_DEVICE_CODE
 }  // namespace apm::abi
 #endif
@@ -343,6 +366,9 @@ APM_ABI_LAYOUT(GatherHit, 48, position, 0, material, 12, normal, 16, pad0, 28, w
                pad1, 44);
 APM_ABI_LAYOUT(GatherDualHit, 80, position, 0, material, 12, normal, 16, pad0, 28, weight,
                32, pad1, 44, dx_dpx, 48, pad2, 60, dx_dpy, 64, pad3, 76);
+APM_ABI_LAYOUT(GatherFrame, 128, x, 0, prim, 12, x_dpx, 16, pad0, 28, x_dpy, 32, pad1, 44,
+               n, 48, pad2, 60, n_dpx, 64, pad3, 76, n_dpy, 80, pad4, 92, surface, 96,
+               pad5, 108, error, 112, pad6, 124);
 APM_ABI_LAYOUT(PixelInspect, 624, points, 0, hops, 4, disagree, 8, refract_bits, 12, dx,
                16, dy, 48, centre, 80, predicted, 112, actual, 368);
 
