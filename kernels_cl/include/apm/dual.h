@@ -255,6 +255,13 @@ APM_INLINE DVec3 DVec3_Seed(float3 v) {
     return DVec3_Make(Dual_Var(v.x, 0), Dual_Var(v.y, 1), Dual_Var(v.z, 2));
 }
 APM_INLINE float3 DVec3_Value(DVec3 a) { return (float3)(a.x.s0, a.y.s0, a.z.s0); }
+// Whether every derivative term of a is zero (a constant, e.g. a pinhole camera's or a
+// shading point's origin): then its prediction at every offset is its value.
+APM_INLINE bool DVec3_IsConst(DVec3 a) {
+    Dual terms = fabs(a.x) + fabs(a.y) + fabs(a.z);
+    terms.s0 = 0.0f;
+    return all(terms == (Dual)(0.0f));
+}
 
 APM_INLINE DVec3 DVec3_Add(DVec3 a, DVec3 b) {
     return DVec3_Make(a.x + b.x, a.y + b.y, a.z + b.z);

@@ -109,8 +109,12 @@ APM_INLINE Packet Packet_Make(const DRay* ray, const Offsets* o, const PredRays*
         p.lanes.iz = Inverse_Finite8(p.uz);
         return p;
     }
-    float3 olo = (float3)(Lanes_Min(pr->ox), Lanes_Min(pr->oy), Lanes_Min(pr->oz));
-    float3 ohi = (float3)(Lanes_Max(pr->ox), Lanes_Max(pr->oy), Lanes_Max(pr->oz));
+    // A fixed origin (camera and shadow rays) is every offset's: no reductions.
+    float3 olo = DVec3_Value(ray->o), ohi = olo;
+    if (!DVec3_IsConst(ray->o)) {
+        olo = (float3)(Lanes_Min(pr->ox), Lanes_Min(pr->oy), Lanes_Min(pr->oz));
+        ohi = (float3)(Lanes_Max(pr->ox), Lanes_Max(pr->oy), Lanes_Max(pr->oz));
+    }
     // Padded against round-off only: the rays between the offsets need not be inside.
     float3 po = APM_FOOTPRINT_PAD * (ohi - olo) + 1e-6f * (fabs(olo) + fabs(ohi));
     float3 pd = APM_FOOTPRINT_PAD * sd + 1e-7f;
