@@ -67,7 +67,7 @@ void IrradianceRecords::grid_agreeing(Vec3 x, Vec3 n, size_t cap,
 
 void IrradianceRecords::tree_gather(Vec3 x, Vec3 n, const EstimateSettings& search,
                                     std::vector<PhotonNeighbor>& found) const {
-    found = records_.gather(x, n, search);
+    records_.gather(x, n, search, found);
     for (PhotonNeighbor& f : found) f.index = slot_[f.index];
 }
 

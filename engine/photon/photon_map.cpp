@@ -165,10 +165,16 @@ PhotonMap& PhotonMap::operator=(PhotonMap&&) noexcept = default;
 std::vector<PhotonNeighbor> PhotonMap::gather(Vec3 x, Vec3 n,
                                               const EstimateSettings& settings) const {
     std::vector<PhotonNeighbor> found;
-    if (!impl_) return found;
+    gather(x, n, settings, found);
+    return found;
+}
+
+void PhotonMap::gather(Vec3 x, Vec3 n, const EstimateSettings& settings,
+                       std::vector<PhotonNeighbor>& found) const {
+    found.clear();
+    if (!impl_) return;
     impl_->search(x, n, settings, found);
     for (PhotonNeighbor& f : found) f.index = impl_->input[f.index];
-    return found;
 }
 
 Vec3 PhotonMap::irradiance(Vec3 x, Vec3 n, const EstimateSettings& settings,

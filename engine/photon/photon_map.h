@@ -51,9 +51,12 @@ class PhotonMap {
     // progressive radius shrinks). Thread-safe.
     Vec3 irradiance(Vec3 x, Vec3 n, const EstimateSettings& settings,
                     uint32_t exclude = kNoPhoton) const;
-    // The photons irradiance() sums at (x, n), in no particular order (tests, viewer).
+    // The photons irradiance() sums at (x, n), in no particular order.
     std::vector<PhotonNeighbor> gather(Vec3 x, Vec3 n,
                                        const EstimateSettings& settings) const;
+    // The same into `found`, whose storage is reused (searches many times a pass).
+    void gather(Vec3 x, Vec3 n, const EstimateSettings& settings,
+                std::vector<PhotonNeighbor>& found) const;
 
     // The mean distance to the k-th nearest agreeing photon (capped at max_radius), over
     // up to `samples` photons taken evenly through the order given: a progressive

@@ -83,7 +83,9 @@ class WorldRecords {
         const Vec3 n(h.normal.x, h.normal.y, h.normal.z);
         Vec3 sum(0.0f);
         float weights = 0;
-        for (const PhotonNeighbor& nb : map_.gather(x, n, search_)) {
+        thread_local std::vector<PhotonNeighbor> found;
+        map_.gather(x, n, search_, found);
+        for (const PhotonNeighbor& nb : found) {
             if (material_[nb.index] != h.material) continue;
             const abi::Photon& p = photons_[nb.index];
             const float normal_error =
