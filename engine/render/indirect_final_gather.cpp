@@ -182,12 +182,15 @@ class FinalGatherIndirect final : public IndirectEstimate {
                 pixel_of.push_back(i);
             });
         }
-        if (settings_.cache && !points.empty()) place_world_records(points, pool);
-        // What the world records serve; the rest is gathered.
+        // What the world records serve, once more after new ones were placed; the rest
+        // is gathered.
         std::vector<Vec3> world_e;
-        const std::vector<char> served = settings_.cache
-                                             ? world_lookup(points, world_e, pool)
-                                             : std::vector<char>(points.size(), 0);
+        std::vector<char> served(points.size(), 0);
+        if (settings_.cache && !points.empty()) {
+            served = world_lookup(points, world_e, pool);
+            if (place_world_records(points, served, pool))
+                served = world_lookup(points, world_e, pool);
+        }
         // The rest is gathered, each point with its sample's share of its pixel's rays:
         // one launch per share (a pixel with one sample, a supersampled pixel).
         struct Batch {
@@ -279,15 +282,14 @@ class FinalGatherIndirect final : public IndirectEstimate {
     }
 
     // Ward's lazy placement, batched: new records at a spaced subset of the points no
-    // record serves yet, so that the following lookups find them.
-    void place_world_records(const std::vector<abi::HitRecord>& points,
-                             HostPool& pool) const {
-        std::vector<Vec3> e;
-        const std::vector<char> served = world_lookup(points, e, pool);
+    // record serves yet (served: world_lookup's), so that the following lookups find
+    // them. Whether it placed any.
+    bool place_world_records(const std::vector<abi::HitRecord>& points,
+                             const std::vector<char>& served, HostPool& pool) const {
         std::vector<abi::HitRecord> unserved;
         for (size_t j = 0; j < points.size(); ++j)
             if (!served[j]) unserved.push_back(points[j]);
-        if (unserved.empty()) return;
+        if (unserved.empty()) return false;
         std::vector<abi::HitRecord> sites;
         for (size_t i : spaced_subset(unserved, world_)) sites.push_back(unserved[i]);
         std::vector<float> distance;
@@ -306,6 +308,7 @@ class FinalGatherIndirect final : public IndirectEstimate {
         }
         world_records_ += static_cast<long long>(recs.size());
         world_.add(recs);
+        return true;
     }
 
     // A cell whose corners all see a mirror, glass, a light or nothing holds no surface
