@@ -75,8 +75,8 @@ const std::vector<PhotonNeighbor>& IrradianceRecords::smooth_candidates(Vec3 x,
                                                                         Vec3 n) const {
     if (grid_.empty()) return agreeing(x, n, smooth_);
     // What the kd-tree's search returns: the k nearest agreeing records within the
-    // radius (all of them with a fixed radius), then those within kNormalAgree, nearest
-    // first.
+    // radius (all of them with a fixed radius), then those within kNormalAgree, in the
+    // scan's order (the field's sums are the same in any order but for rounding).
     thread_local std::vector<PhotonNeighbor> found;
     grid_agreeing(
         x, n,
@@ -85,7 +85,6 @@ const std::vector<PhotonNeighbor>& IrradianceRecords::smooth_candidates(Vec3 x,
     std::erase_if(found, [&](const PhotonNeighbor& f) {
         return !(dot(slots_[f.index].n, n) > kNormalAgree);
     });
-    std::sort(found.begin(), found.end(), nearer);
     return found;
 }
 

@@ -66,7 +66,8 @@ class IrradianceRecords {
     // the `cap` nearest, as slots, in no order.
     void grid_agreeing(Vec3 x, Vec3 n, size_t cap,
                        std::vector<PhotonNeighbor>& found) const;
-    // smooth()'s records: agreeing() with the smooth settings, from the grid.
+    // smooth()'s records: agreeing() with the smooth settings, from the grid, in its
+    // scan's order.
     const std::vector<PhotonNeighbor>& smooth_candidates(Vec3 x, Vec3 n) const;
     void build(std::vector<abi::Photon> records, const EstimateSettings& settings);
     // Records per grid cell above which smooth() and lookup() search the kd-tree.
