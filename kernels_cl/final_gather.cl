@@ -123,6 +123,13 @@ APM_INLINE DVec3 DVec3_FromGradient(Float3 v, Float3 dpx, Float3 dpy) {
     r.z.s2 = dpy.z;
     return r;
 }
+// The lanes DVec3_FromGradient fills: d a / d (image x) and d a / d (image y).
+APM_INLINE Float3 DVec3_DPx(DVec3 a) {
+    return ToFloat3((float3)(a.x.s1, a.y.s1, a.z.s1));
+}
+APM_INLINE Float3 DVec3_DPy(DVec3 a) {
+    return ToFloat3((float3)(a.x.s2, a.y.s2, a.z.s2));
+}
 
 // One work-item per record. A record is the camera ray through image point points[i]
 // (pixels), with derivatives with respect to it, to its first hit; when that hit is
@@ -171,11 +178,11 @@ __kernel void Gather_RecordFrames(
         pr.wo = ToFloat3(-DVec3_Value(eye.d));
         f.prim = h.prim;
         f.x = ToFloat3(x);
-        f.x_dpx = ToFloat3((float3)(dh.x.x.s1, dh.x.y.s1, dh.x.z.s1));
-        f.x_dpy = ToFloat3((float3)(dh.x.x.s2, dh.x.y.s2, dh.x.z.s2));
+        f.x_dpx = DVec3_DPx(dh.x);
+        f.x_dpy = DVec3_DPy(dh.x);
         f.n = ToFloat3(nv);
-        f.n_dpx = ToFloat3((float3)(n.x.s1, n.y.s1, n.z.s1));
-        f.n_dpy = ToFloat3((float3)(n.x.s2, n.y.s2, n.z.s2));
+        f.n_dpx = DVec3_DPx(n);
+        f.n_dpy = DVec3_DPy(n);
         float3 err;
         f.surface =
             ToFloat3(Prim_HitPoint(prims + h.prim, r.o + h.t * r.d, h.u, h.v, &err));
@@ -237,8 +244,8 @@ __kernel void Gather_Records(__global const BvhNode* nodes, __global const Prim*
         Dual tt, uu, vv;
         if (prim >= 0 && DPrim_Intersect(prims + prim, &g, INFINITY, &tt, &uu, &vv)) {
             DVec3 xg = DVec3_Add(g.o, DVec3_MulD(g.d, tt));
-            o.dx_dpx = ToFloat3((float3)(xg.x.s1, xg.y.s1, xg.z.s1));
-            o.dx_dpy = ToFloat3((float3)(xg.x.s2, xg.y.s2, xg.z.s2));
+            o.dx_dpx = DVec3_DPx(xg);
+            o.dx_dpy = DVec3_DPy(xg);
         }
         atomic_add(rays, traced);
     }

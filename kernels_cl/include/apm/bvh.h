@@ -22,8 +22,8 @@ typedef struct SceneRef {
 // BvhNode* n, State* st)` and stops when that returns true, and reads `float Cut(State*
 // st)`, the distance beyond which nothing can be found any more, which only Leaf
 // lowers. Both children's boxes are tested at their parent, a missed child is never
-// pushed, and a pushed child whose entry lies beyond the cut-off
-// by the time it is popped is dropped without loading it. For one ray that is the test
+// pushed, and a pushed child whose entry lies beyond the cut-off by the time it is
+// popped is dropped without loading it. For one ray that is the test
 // at the pop itself: a box entered at e that passed with an earlier cut-off c' >= c
 // passes with c exactly when e <= c. For several rays tested at once, *enter is the
 // nearest one's entry and Cut the largest cut-off, which keeps every node that one of
